@@ -1,0 +1,1 @@
+"""py_trees execution layer for temporal task models."""

@@ -1,0 +1,1 @@
+"""A MuJoCo bimanual robot: model, control, grasping and head-camera perception."""

@@ -1,0 +1,1 @@
+"""The application: scenarios, datasets and the ``ttm`` command."""

@@ -1,0 +1,1 @@
+"""Subcommands of ``ttm``: each module defines ``register(subparsers)``; :mod:`tasks.cli` finds them."""

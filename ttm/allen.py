@@ -1,0 +1,276 @@
+"""Soft Allen relations (paper, Section IV-B).
+
+Allen's 13 interval relations are defined over 8 point relations (Tables II and III). The paper softens
+"when" with a size-normalised margin ``m_n(x, y) = min(size(x), size(y), m)`` (Table IV, with "when"
+meaning ``|difference| <= m_n``) and resolves ambiguity by retrying with the margin reduced by 1 ms until
+exactly one relation holds; at margin 0 the crisp relations hold and are mutually exclusive.
+
+:func:`relate_recursive` is that definition, literally. :func:`relate` and :func:`relation_matrix` give the
+same answer for every input, vectorised: every pair is evaluated at the full margin at once, and only the
+ambiguous pairs walk down the margin ladder, all ladder steps at once.
+"""
+
+from __future__ import annotations
+
+import enum
+import functools
+import itertools
+import math
+from typing import Sequence
+
+import numpy as np
+
+DEFAULT_MARGIN = 0.33
+"""The paper's margin in seconds (330 ms)."""
+
+MARGIN_STEP = 0.001
+"""The margin is reduced by 1 ms per retry: the k-th try uses ``margin - k * MARGIN_STEP``."""
+
+
+class Relation(enum.Enum):
+    """The 13 Allen relations; the first seven are the basic ones, the last six their inverses."""
+
+    BEFORE = "before"
+    MEETS = "meets"
+    OVERLAPS = "overlaps"
+    STARTS = "starts"
+    FINISHES = "finishes"
+    DURING = "during"
+    EQUALS = "equals"
+    AFTER = "after"
+    MET_BY = "met_by"
+    OVERLAPPED_BY = "overlapped_by"
+    STARTED_BY = "started_by"
+    FINISHED_BY = "finished_by"
+    CONTAINS = "contains"
+
+    @property
+    def index(self) -> int:
+        """Position of the relation in :data:`RELATIONS` (the column of frequency arrays)."""
+        return _INDEX[self]
+
+    @property
+    def inverse(self) -> "Relation":
+        """The relation that holds between y and x when this one holds between x and y."""
+        return RELATIONS[INVERSE_INDEX[self.index]]
+
+    @property
+    def is_basic(self) -> bool:
+        """True for the seven basic relations (before ... equals)."""
+        return self.index <= 6
+
+    @property
+    def is_concurrent(self) -> bool:
+        """True when the two intervals share time (everything but before/meets and their inverses)."""
+        return self not in PRECEDENCE_RELATIONS
+
+    def __str__(self) -> str:
+        return self.value
+
+
+RELATIONS: tuple[Relation, ...] = tuple(Relation)
+_INDEX = {r: i for i, r in enumerate(RELATIONS)}
+INVERSE_INDEX = np.array([7, 8, 9, 10, 11, 12, 6, 0, 1, 2, 3, 4, 5])
+"""``INVERSE_INDEX[i]`` is the index of the inverse of relation ``i``."""
+PRECEDENCE_RELATIONS = frozenset({Relation.BEFORE, Relation.MEETS, Relation.AFTER, Relation.MET_BY})
+
+
+def parse_relation(name: str) -> Relation:
+    """The relation called ``name`` (``"met_by"``, also ``"met by"`` or ``"met-by"``).
+
+    Raises:
+        ValueError: naming the unknown relation and the valid ones.
+    """
+    key = name.strip().lower().replace(" ", "_").replace("-", "_")
+    try:
+        return Relation(key)
+    except ValueError:
+        valid = ", ".join(r.value for r in RELATIONS)
+        raise ValueError(f"unknown Allen relation {name!r} (valid: {valid})") from None
+
+
+# --------------------------------------------------------------------------------------------------
+# The literal definition
+# --------------------------------------------------------------------------------------------------
+
+
+def _holds(relation: Relation, x: tuple[float, float], y: tuple[float, float], mn: float) -> bool:
+    """Table II over the softened point relations of Table IV, inverses by swapping the arguments."""
+    if not relation.is_basic:
+        return _holds(relation.inverse, y, x, mn)
+    xs, xe = x
+    ys, ye = y
+    starts_before = ys - xs > mn
+    starts_when = abs(xs - ys) <= mn
+    starts_after = xs - ys > mn
+    ends_before_start = ys - xe > mn
+    ends_before_end = ye - xe > mn
+    ends_when_start = abs(xe - ys) <= mn
+    ends_when_end = abs(xe - ye) <= mn
+    ends_after_start = xe - ys > mn
+    return {
+        Relation.BEFORE: ends_before_start,
+        Relation.MEETS: ends_when_start,
+        Relation.OVERLAPS: starts_before and ends_before_end and ends_after_start,
+        Relation.STARTS: starts_when and ends_before_end,
+        Relation.FINISHES: starts_after and ends_when_end,
+        Relation.DURING: starts_after and ends_before_end,
+        Relation.EQUALS: starts_when and ends_when_end,
+    }[relation]
+
+
+def relate_recursive(
+    x: tuple[float, float], y: tuple[float, float], margin: float = DEFAULT_MARGIN, _step: int = 0
+) -> Relation:
+    """The paper's definition, written literally: the specification :func:`relate` must match.
+
+    While more than one relation holds, or none, the margin is reduced by 1 ms and the relations are
+    evaluated again; at margin 0 the crisp relations hold.
+    """
+    m = max(margin - _step * MARGIN_STEP, 0.0)
+    mn = min(x[1] - x[0], y[1] - y[0], m)
+    holding = [r for r in RELATIONS if _holds(r, x, y, mn)]
+    if len(holding) == 1:
+        return holding[0]
+    if m == 0.0:  # cannot happen for valid intervals: crisp relations are exclusive and exhaustive
+        raise ValueError(f"no unique crisp relation between {x} and {y}: {holding}")
+    return relate_recursive(x, y, margin, _step + 1)
+
+
+# --------------------------------------------------------------------------------------------------
+# The vectorised equivalent
+# --------------------------------------------------------------------------------------------------
+
+
+def _holding(ss, ee, es, se, mn) -> np.ndarray:
+    """Which of the 13 relations hold, as a boolean array with a last axis of 13.
+
+    ``ss = xs - ys``, ``ee = xe - ye``, ``es = xe - ys``, ``se = xs - ye`` (IEEE subtraction is
+    antisymmetric, so ``ys - xe == -es`` exactly and this agrees bit for bit with :func:`_holds`).
+    """
+    s_when = np.abs(ss) <= mn
+    e_when = np.abs(ee) <= mn
+    s_before = -ss > mn
+    s_after = ss > mn
+    e_before = -ee > mn
+    e_after = ee > mn
+    return np.stack(
+        [
+            -es > mn,  # before
+            np.abs(es) <= mn,  # meets
+            s_before & e_before & (es > mn),  # overlaps
+            s_when & e_before,  # starts
+            s_after & e_when,  # finishes
+            s_after & e_before,  # during
+            s_when & e_when,  # equals
+            se > mn,  # after
+            np.abs(se) <= mn,  # met_by
+            s_after & e_after & (-se > mn),  # overlapped_by
+            s_when & e_after,  # started_by
+            s_before & e_when,  # finished_by
+            s_before & e_after,  # contains
+        ],
+        axis=-1,
+    )
+
+
+@functools.lru_cache(maxsize=64)
+def _margin_ladder(margin: float) -> np.ndarray:
+    """Every margin the recursion may try after the first: ``max(margin - k * 1 ms, 0)``, k = 1.. until 0."""
+    steps = math.ceil(margin / MARGIN_STEP) + 1
+    ladder = np.maximum(margin - np.arange(1, steps + 1) * MARGIN_STEP, 0.0)
+    ladder.setflags(write=False)
+    return ladder
+
+
+def relate_arrays(
+    xs: np.ndarray, xe: np.ndarray, ys: np.ndarray, ye: np.ndarray, margin: float = DEFAULT_MARGIN
+) -> np.ndarray:
+    """Relation indices (into :data:`RELATIONS`) between intervals ``x[i]`` and ``y[i]``, elementwise.
+
+    Inputs are validated by the caller (finite, start < end); ``margin`` must be >= 0.
+    """
+    xs, xe, ys, ye = (np.asarray(a, dtype=float) for a in (xs, xe, ys, ye))
+    ss, ee, es, se = xs - ys, xe - ye, xe - ys, xs - ye
+    size = np.minimum(xe - xs, ye - ys)
+    holding = _holding(ss, ee, es, se, np.minimum(size, margin))
+    result = np.argmax(holding, axis=-1)
+    ambiguous = np.flatnonzero(holding.sum(axis=-1) != 1)
+    if ambiguous.size and margin > 0:
+        ladder = _margin_ladder(float(margin))
+        for chunk in np.array_split(ambiguous, max(1, ambiguous.size // 2048)):
+            mn = np.minimum(size[chunk, None], ladder[None, :])
+            sub = _holding(ss[chunk, None], ee[chunk, None], es[chunk, None], se[chunk, None], mn)
+            unique = sub.sum(axis=-1) == 1
+            first = np.argmax(unique, axis=1)  # the ladder ends at 0, where exactly one holds
+            result[chunk] = np.argmax(sub[np.arange(chunk.size), first], axis=-1)
+    return result
+
+
+def relation_matrix(starts: Sequence[float], ends: Sequence[float], margin: float = DEFAULT_MARGIN) -> np.ndarray:
+    """Relation indices between every ordered pair of n intervals, as an (n, n) integer array.
+
+    ``matrix[i, j]`` is the relation of interval i to interval j; the diagonal is ``equals``.
+    """
+    s = np.asarray(starts, dtype=float)
+    e = np.asarray(ends, dtype=float)
+    n = s.size
+    i, j = np.triu_indices(n, k=1)
+    upper = relate_arrays(s[i], e[i], s[j], e[j], margin)
+    matrix = np.full((n, n), Relation.EQUALS.index, dtype=np.int64)
+    matrix[i, j] = upper
+    matrix[j, i] = INVERSE_INDEX[upper]
+    return matrix
+
+
+def check_interval(interval: Sequence[float], what: str = "interval") -> tuple[float, float]:
+    """``interval`` as a ``(start, end)`` float tuple.
+
+    Raises:
+        ValueError: when it is not two finite numbers with start < end.
+    """
+    try:
+        start, end = (float(v) for v in interval)
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} must be two numbers (start, end), got {interval!r}") from None
+    if not (math.isfinite(start) and math.isfinite(end)):
+        raise ValueError(f"{what} has a non-finite time: ({start}, {end})")
+    if not end > start:
+        raise ValueError(f"{what} must end after it starts: ({start}, {end})")
+    return start, end
+
+
+def relate(x: Sequence[float], y: Sequence[float], margin: float = DEFAULT_MARGIN) -> Relation:
+    """The soft Allen relation of interval ``x`` to interval ``y``, both ``(start, end)`` in seconds.
+
+    Identical to :func:`relate_recursive` for every input. ``margin=0`` gives the crisp relations, and
+    ``relate(y, x) == relate(x, y).inverse``.
+
+    Raises:
+        ValueError: for an invalid interval or a negative margin.
+    """
+    xs, xe = check_interval(x, "x")
+    ys, ye = check_interval(y, "y")
+    if not margin >= 0:
+        raise ValueError(f"margin must be >= 0, got {margin}")
+    return RELATIONS[int(relate_arrays(np.array([xs]), np.array([xe]), np.array([ys]), np.array([ye]), margin)[0])]
+
+
+# --------------------------------------------------------------------------------------------------
+# Composition (for path consistency)
+# --------------------------------------------------------------------------------------------------
+
+
+@functools.cache
+def composition_table() -> tuple[tuple[frozenset[Relation], ...], ...]:
+    """Allen's transitivity table: ``table[r1][r2]`` holds every r with r1(x, y), r2(y, z) => r(x, z).
+
+    Derived, not transcribed: six endpoints take at most six distinct values, so enumerating all interval
+    triples with endpoints in 0..5 meets every qualitative configuration.
+    """
+    intervals = [(s, e) for s, e in itertools.combinations(range(6), 2)]
+    table = [[set() for _ in RELATIONS] for _ in RELATIONS]
+    crisp = {(a, b): relate_recursive(a, b, 0.0).index for a in intervals for b in intervals}
+    for x, y, z in itertools.product(intervals, repeat=3):
+        table[crisp[x, y]][crisp[y, z]].add(RELATIONS[crisp[x, z]])
+    return tuple(tuple(frozenset(cell) for cell in row) for row in table)

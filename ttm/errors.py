@@ -1,0 +1,5 @@
+"""Errors for bad input: each message names the file and the item at fault."""
+
+
+class InputError(ValueError):
+    """Bad user input (a demonstration, a model file, a parameter); the command exits with code 2."""
