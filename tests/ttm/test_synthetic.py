@@ -255,3 +255,35 @@ def test_muesli_ground_truth_is_cut_banana_before_pour_banana_only():
     names = {s.id: s.name for s in gt.subtasks}
     assert [(names[a], names[b]) for a, b in gt.precedence] == [("cut_banana", "pour_banana")]
     assert gt.subtask("cut_banana").relation("hold banana", "cut banana").value == "contains"
+
+
+# -- the motor disassembly dataset ----------------------------------------------------------------
+
+MOTOR = ROOT / "tasks" / "motor_disassembly"
+
+
+def test_motor_valid_set_has_216_demonstrations():
+    spec = load_spec(MOTOR / "spec.json")
+    assert len(orderings(spec)) == 2
+    assert [len(hand_assignments(spec, s.name)) for s in spec.subtasks] == [2, 2]
+    assert count_valid(spec) == 2 * 2 * 2 * 3 * 3 * 3 == 216
+    demos = load_demonstrations(MOTOR / "demonstrations")
+    assert len(demos) == 216
+    assert all(check(spec, d) is None for d in demos)
+    firsts = {d.segments[0][1].object for d in demos}
+    assert firsts == {"housing", "gearbox_lid", "motor", "gearbox"}
+
+
+def test_motor_files_are_the_generator_output(tmp_path):
+    from tasks.motor_disassembly.generate import main
+
+    main(["--out", str(tmp_path)])
+    for f in ["ground_truth.json", "demonstrations/motor_000.json", "demonstrations/motor_215.json"]:
+        assert (tmp_path / f).read_text() == (MOTOR / f).read_text(), f
+
+
+def test_motor_ground_truth_has_no_order_between_subtasks():
+    gt = TaskStructure.from_dict(json.loads((MOTOR / "ground_truth.json").read_text()))
+    assert gt.precedence == ()
+    assert [s.kind for s in gt.subtasks] == ["bimanual", "bimanual"]
+    assert gt.subtask("housing").relation("hold motor", "unscrew housing").value == "contains"
