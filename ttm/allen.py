@@ -174,6 +174,24 @@ def _holding(ss, ee, es, se, mn) -> np.ndarray:
     )
 
 
+def _sign(d, mn) -> np.ndarray:
+    """-1, 0 or +1: d < -mn, |d| <= mn, d > mn (each relation of Table II is a conjunction of these)."""
+    return (d > mn).view(np.int8) - (d < -mn).view(np.int8)
+
+
+@functools.cache
+def _code_table() -> np.ndarray:
+    """Relation index for each of the 81 sign codes of (ss, ee, es, se), or -1 when not exactly one holds."""
+    signs = np.array(list(itertools.product((-1, 0, 1), repeat=4)), dtype=float) * 2.0
+    holding = _holding(signs[:, 0], signs[:, 1], signs[:, 2], signs[:, 3], 1.0)
+    return np.where(holding.sum(axis=1) == 1, np.argmax(holding, axis=1), -1).astype(np.int64)
+
+
+def _relation_codes(ss, ee, es, se, mn) -> np.ndarray:
+    code = 27 * _sign(ss, mn) + 9 * _sign(ee, mn) + 3 * _sign(es, mn) + _sign(se, mn) + 40
+    return _code_table()[code]
+
+
 @functools.lru_cache(maxsize=64)
 def _margin_ladder(margin: float) -> np.ndarray:
     """Every margin the recursion may try after the first: ``max(margin - k * 1 ms, 0)``, k = 1.. until 0."""
@@ -193,17 +211,15 @@ def relate_arrays(
     xs, xe, ys, ye = (np.asarray(a, dtype=float) for a in (xs, xe, ys, ye))
     ss, ee, es, se = xs - ys, xe - ye, xe - ys, xs - ye
     size = np.minimum(xe - xs, ye - ys)
-    holding = _holding(ss, ee, es, se, np.minimum(size, margin))
-    result = np.argmax(holding, axis=-1)
-    ambiguous = np.flatnonzero(holding.sum(axis=-1) != 1)
-    if ambiguous.size and margin > 0:
+    result = _relation_codes(ss, ee, es, se, np.minimum(size, margin))
+    ambiguous = np.flatnonzero(result < 0)
+    if ambiguous.size:
         ladder = _margin_ladder(float(margin))
         for chunk in np.array_split(ambiguous, max(1, ambiguous.size // 2048)):
             mn = np.minimum(size[chunk, None], ladder[None, :])
-            sub = _holding(ss[chunk, None], ee[chunk, None], es[chunk, None], se[chunk, None], mn)
-            unique = sub.sum(axis=-1) == 1
-            first = np.argmax(unique, axis=1)  # the ladder ends at 0, where exactly one holds
-            result[chunk] = np.argmax(sub[np.arange(chunk.size), first], axis=-1)
+            codes = _relation_codes(ss[chunk, None], ee[chunk, None], es[chunk, None], se[chunk, None], mn)
+            first = np.argmax(codes >= 0, axis=1)  # the ladder ends at 0, where exactly one holds
+            result[chunk] = codes[np.arange(chunk.size), first]
     return result
 
 

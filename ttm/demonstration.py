@@ -12,7 +12,7 @@ import json
 import math
 import pathlib
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping
 
 from ttm.errors import InputError
@@ -63,10 +63,11 @@ class Segment:
     end: float
     verb: str
     object: str | None = None
+    action: str = field(init=False, compare=False, repr=False)
+    """The model's name of the action, ``verb object``."""
 
-    @property
-    def action(self) -> str:
-        return action_name(self.verb, self.object)
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "action", action_name(self.verb, self.object))
 
     @property
     def duration(self) -> float:

@@ -1,0 +1,340 @@
+"""Inference of subtasks and their temporal constraints from a temporal task model (paper, Section IV-D).
+
+The five steps run on a snapshot of the model (the model is never changed):
+
+1. remove contradictory precedences: a pair observed mostly as precedence (before/meets and their
+   inverses) whose minority direction reaches ``contradiction`` of its precedence observations is
+   unordered;
+2. execution threads: chains of predominant ``meets`` between actions on the same object;
+3. concurrency: ``equals``, then ``starts``/``finishes``, then ``during``/``overlaps`` (with their
+   inverses), each fixed only when it keeps the fixed network path consistent (:mod:`ttm.consistency`);
+4. subtasks: the weakly connected components of the fixed relations; a component with more than two
+   threads collapsed at a shared action and is split along it;
+5. subtask order: A before B when every action pair across them is predominantly before.
+
+"Predominantly" is measured against the weight of the demonstrations that show both actions, not against
+all observations of the pair, so that an action that recurs (one ``hold bowl`` per pouring subtask) keeps
+its concurrency with each partner instead of being drowned by its before/after with the other
+occurrences. Pairs that involve an action shared by several subtasks carry pooled relations and are left
+out of step 5.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, fields
+
+import networkx as nx
+import numpy as np
+
+from ttm.allen import RELATIONS, Relation
+from ttm.consistency import path_consistent
+from ttm.demonstration import split_action
+from ttm.errors import InputError
+from ttm.model import ModelArrays, TemporalTaskModel
+from ttm.structure import FixedRelation, Subtask, TaskStructure
+
+B, M, AF, MB = (Relation.BEFORE.index, Relation.MEETS.index, Relation.AFTER.index, Relation.MET_BY.index)
+CONCURRENCY_GROUPS: tuple[tuple[Relation, ...], ...] = (
+    (Relation.EQUALS,),
+    (Relation.STARTS, Relation.FINISHES, Relation.STARTED_BY, Relation.FINISHED_BY),
+    (Relation.DURING, Relation.OVERLAPS, Relation.CONTAINS, Relation.OVERLAPPED_BY),
+)
+"""Step 3 fixes these groups in this order: tighter coupling first (equals over starts)."""
+_CONCURRENT = np.array([r.index for group in CONCURRENCY_GROUPS for r in group])
+
+
+@dataclass(frozen=True)
+class InferenceParams:
+    """Thresholds of inference; the defaults reproduce the paper's outcomes (clean-up, Table V, Fig. 3/4).
+
+    Attributes:
+        support: the least share of the demonstrations' weight an action must appear in; rarer actions
+            (mislabelled or incidental segments) are left out and reported in ``left_out``.
+        precedence_share: a pair is "observed mostly as precedence" when before/meets/after/met_by make
+            at least this share of its observations (step 1).
+        contradiction: the minority direction's share of a precedence pair's observations from which the
+            precedence is contradictory and removed (step 1). A pair reversed in 20% or more of the
+            demonstrations that show it is unordered; 5% or less is human error: 0.15 lies between, with
+            room for sampling noise either side (Table V's milk vs banana, 27%, is removed).
+        dominance: a relation is predominant when it holds in more than this share of the weight of the
+            demonstrations that show both actions (threads, step 2; concurrency, step 3; before, step 5).
+    """
+
+    support: float = 0.1
+    precedence_share: float = 0.5
+    contradiction: float = 0.15
+    dominance: float = 0.5
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v <= 1.0:
+                raise InputError(f"inference parameter {f.name} must be a number in [0, 1], got {v!r}")
+
+
+def infer(model: TemporalTaskModel | ModelArrays, **params: float) -> TaskStructure:
+    """Subtasks and their intra- and inter-subtask temporal constraints, by the paper's five steps.
+
+    Args:
+        model: a model (or a snapshot of one); it is not changed.
+        **params: overrides of :class:`InferenceParams` fields.
+
+    Raises:
+        InputError: for an unknown parameter or a value out of range.
+    """
+    unknown = set(params) - {f.name for f in fields(InferenceParams)}
+    if unknown:
+        valid = ", ".join(f.name for f in fields(InferenceParams))
+        raise InputError(f"unknown inference parameter(s) {', '.join(sorted(unknown))} (valid: {valid})")
+    p = InferenceParams(**params)
+    arrays = model.arrays() if isinstance(model, TemporalTaskModel) else model
+    return _Inference(arrays, p).run()
+
+
+class _Inference:
+    """The state of one inference run: matrices over the kept actions, and what each step fixed."""
+
+    def __init__(self, a: ModelArrays, p: InferenceParams):
+        self.p = p
+        support = np.diag(a.together) if a.actions else np.zeros(0)
+        keep = support > p.support * a.total_weight if a.total_weight > 0 else np.zeros(len(a.actions), bool)
+        keep |= (support > 0) & (p.support == 0)
+        self.left_out = tuple(
+            (name, f"appears in {support[i] / a.total_weight:.0%} of the demonstrations' weight "
+                   f"(support threshold {p.support:.0%})" if a.total_weight > 0 else "no demonstrations")
+            for i, name in enumerate(a.actions) if not keep[i]
+        )
+        idx = np.flatnonzero(keep)
+        order = sorted(idx, key=lambda i: a.actions[i])  # name order makes every tie deterministic
+        self.names = [a.actions[i] for i in order]
+        ix = np.ix_(order, order)
+        self.freq = a.frequencies[ix]
+        self.together = a.together[ix]
+        self.first = a.first_before[ix].astype(float)
+        self.objects = [split_action(n)[1] for n in self.names]
+        self.fixed: dict[tuple[int, int], Relation] = {}  # i < j: relation of i to j
+
+    # ---------------------------------------------------------------------------------------- steps
+
+    def remove_contradictions(self) -> None:
+        f, p = self.freq, self.p
+        total = f.sum(axis=2)
+        self.prec = f[:, :, B] + f[:, :, M]  # i precedes j
+        both = self.prec + self.prec.T
+        minority = np.divide(np.minimum(self.prec, self.prec.T), both, out=np.zeros_like(both), where=both > 0)
+        mostly = (both > 0) & (both >= p.precedence_share * total)
+        self.removed = mostly & (minority >= p.contradiction)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            self.share = np.where(self.together[:, :, None] > 0, f / self.together[:, :, None], 0.0)
+            self.prec_share = np.where(total > 0, self.prec / total, 0.0)
+
+    def identify_threads(self) -> None:
+        codes = {o: k for k, o in enumerate(sorted({o for o in self.objects if o}))}
+        obj = np.array([codes.get(o, -1) for o in self.objects])
+        same = (obj[:, None] == obj[None, :]) & (obj[:, None] >= 0)
+        meets = self.share[:, :, M]
+        cand = same & (meets > self.p.dominance) & (self.freq[:, :, M] > self.freq[:, :, MB]) & ~self.removed
+        self.succ: dict[int, int] = {}
+        self.pred: dict[int, int] = {}
+        for i, j in sorted(zip(*np.nonzero(cand)), key=lambda e: (-meets[e], e)):
+            i, j = int(i), int(j)
+            if i in self.succ or j in self.pred or self._chain_head(j) == i:
+                continue  # a thread is a path: one successor, one predecessor, no cycle
+            self.succ[i], self.pred[j] = j, i
+            self._fix(i, j, Relation.MEETS)
+
+    def identify_concurrency(self) -> None:
+        share = self.share[:, :, _CONCURRENT]
+        best = _CONCURRENT[np.argmax(share, axis=2)]
+        best_share = np.max(share, axis=2) if share.size else share.sum(axis=2)
+        upper = np.triu(np.ones_like(best_share, dtype=bool), 1)
+        cand = upper & (best_share > self.p.dominance) & ~self.removed
+        self.components = nx.utils.UnionFind(range(len(self.names)))
+        for i, j in self.fixed:
+            self.components.union(i, j)
+        self.discarded: list[tuple[str, Relation, str]] = []
+        for group in CONCURRENCY_GROUPS:
+            wanted = {r.index for r in group}
+            pairs = [(int(i), int(j)) for i, j in zip(*np.nonzero(cand)) if best[i, j] in wanted and (i, j) not in self.fixed]
+            for i, j in sorted(pairs, key=lambda e: (-best_share[e], e)):
+                r = RELATIONS[best[i, j]]
+                if self._consistent_with(i, j, r):
+                    self._fix(i, j, r)
+                    self.components.union(i, j)
+                else:
+                    self.discarded.append((self.names[i], r, self.names[j]))
+
+    def identify_subtasks(self) -> list[tuple[set[int], list[list[int]]]]:
+        g = nx.Graph()
+        g.add_nodes_from(range(len(self.names)))
+        g.add_edges_from(self.fixed)
+        result = []
+        for comp in nx.connected_components(g):
+            threads = self._threads(comp)
+            result.extend(self._split(comp, threads))
+        return result
+
+    def subtask_order(self, members: list[set[int]]) -> np.ndarray:
+        """(s, s) boolean: subtask a before subtask b, transitively reduced, cycles broken."""
+        n, s = len(self.names), len(members)
+        counts = Counter(i for m in members for i in m)
+        own = np.zeros((s, n))
+        for k, m in enumerate(members):
+            own[k, [i for i in m if counts[i] == 1]] = 1.0
+        before = ~self.removed & (self.prec_share > self.p.dominance) & (self.prec > self.prec.T)
+        pairs = own @ np.ones((n, n)) @ own.T
+        bad = own @ (~before).astype(float) @ own.T
+        order = (pairs > 0) & (bad == 0)
+        np.fill_diagonal(order, False)
+        return order
+
+    # ---------------------------------------------------------------------------------------- helpers
+
+    def _fix(self, i: int, j: int, r: Relation) -> None:
+        if i < j:
+            self.fixed[i, j] = r
+        else:
+            self.fixed[j, i] = r.inverse
+
+    def _chain_head(self, i: int) -> int:
+        """The last action of the thread that continues from ``i`` (closing i -> j makes a cycle when it is i)."""
+        while i in self.succ:
+            i = self.succ[i]
+        return i
+
+    def _consistent_with(self, i: int, j: int, r: Relation) -> bool:
+        """Does fixing ``i r j`` keep the fixed network over the affected components path consistent?"""
+        ci, cj = self.components[i], self.components[j]
+        nodes = [k for k in range(len(self.names)) if self.components[k] in (ci, cj)]
+        inside = set(nodes)
+        network = {(a, b): 1 << rel.index for (a, b), rel in self.fixed.items() if a in inside and b in inside}
+        network[i, j] = 1 << r.index
+        return path_consistent(nodes, network) is not None
+
+    def _threads(self, comp: set[int]) -> list[list[int]]:
+        heads = [i for i in comp if i not in self.pred]
+        threads = []
+        for h in sorted(heads):
+            chain = [h]
+            while chain[-1] in self.succ:
+                chain.append(self.succ[chain[-1]])
+            threads.append(chain)
+        return threads
+
+    def _split(self, comp: set[int], threads: list[list[int]]) -> list[tuple[set[int], list[list[int]]]]:
+        """Split a component of more than two threads along its hub: the thread most others relate to."""
+        if len(threads) <= 2:
+            return [(comp, threads)]
+        where = {i: t for t, thread in enumerate(threads) for i in thread}
+        tg = nx.Graph()
+        tg.add_nodes_from(range(len(threads)))
+        for (i, j), r in self.fixed.items():
+            if i in comp and where[i] != where[j]:
+                w = tg.get_edge_data(where[i], where[j], {"weight": 0})["weight"]
+                tg.add_edge(where[i], where[j], weight=w + 1)
+        hub = max(tg.nodes, key=lambda t: (tg.degree(t), tg.degree(t, weight="weight"), -t))
+        rest = tg.subgraph(n for n in tg.nodes if n != hub)
+        parts = list(nx.connected_components(rest))
+        if len(parts) <= 1:
+            return [(comp, threads)]  # no shared action to split along: a genuinely multimanual subtask
+        out = []
+        for part in sorted(parts, key=min):
+            sub_threads = [threads[hub]] + [threads[t] for t in sorted(part)]
+            sub = {i for t in sub_threads for i in t}
+            out.extend(self._split(sub, sub_threads))
+        return out
+
+    # ---------------------------------------------------------------------------------------- result
+
+    def run(self) -> TaskStructure:
+        if not self.names:
+            return TaskStructure(subtasks=(), left_out=self.left_out)
+        self.remove_contradictions()
+        self.identify_threads()
+        self.identify_concurrency()
+        groups = self.identify_subtasks()
+        members = [m for m, _ in groups]
+        order = self.subtask_order(members)
+        order = _acyclic(order, self._order_strength(members))
+        sequence = self._demonstrated_order(members, order)
+        ids = {k: f"S{pos + 1}" for pos, k in enumerate(sequence)}
+        names = _unique_names([self._name(members[k], members) for k in sequence])
+        subtasks = tuple(self._subtask(ids[k], name, *groups[k]) for k, name in zip(sequence, names))
+        reduced = order & ~((order.astype(int) @ _closure(order).astype(int)) > 0)
+        precedence = tuple(sorted((ids[a], ids[b]) for a, b in zip(*np.nonzero(reduced))))
+        removed = tuple(
+            (self.names[i], self.names[j]) for i, j in zip(*np.nonzero(np.triu(self.removed, 1)))
+        )
+        return TaskStructure(subtasks, precedence, self.left_out, removed)
+
+    def _subtask(self, sid: str, name: str, members: set[int], threads: list[list[int]]) -> Subtask:
+        def fixed(i: int, j: int, r: Relation) -> FixedRelation:
+            return FixedRelation(self.names[i], r, self.names[j]) if r.is_basic else FixedRelation(self.names[j], r.inverse, self.names[i])
+
+        rels = sorted(
+            (fixed(i, j, r) for (i, j), r in self.fixed.items() if i in members and j in members),
+            key=lambda f: (f.source, f.target),
+        )
+        named = [tuple(self.names[i] for i in t) for t in threads]
+        named.sort(key=lambda t: (-len(t), t))
+        kind = {1: "unimanual", 2: "bimanual"}.get(len(named), "multimanual")
+        return Subtask(sid, name, tuple(sorted(self.names[i] for i in members)), tuple(named), kind, tuple(rels))
+
+    def _name(self, m: set[int], members: list[set[int]]) -> str:
+        shared = {i for other in members if other is not m for i in other}
+        own = [i for i in m if i not in shared] or list(m)
+        objects = Counter(self.objects[i] for i in own if self.objects[i])
+        if objects:
+            return min(objects, key=lambda o: (-objects[o], o))
+        return min(split_action(self.names[i])[0] for i in own)
+
+    def _order_strength(self, members: list[set[int]]) -> np.ndarray:
+        """How often (unweighted count of demonstrations) subtask a came first, relative to b."""
+        own = np.zeros((len(members), len(self.names)))
+        for k, m in enumerate(members):
+            own[k, list(m)] = 1.0 / len(m)
+        return own @ self.first @ own.T
+
+    def _demonstrated_order(self, members: list[set[int]], order: np.ndarray) -> list[int]:
+        """A topological order of the precedence, preferring the order most often demonstrated."""
+        strength = self._order_strength(members)
+        score = (strength - strength.T).sum(axis=1)
+        g = nx.DiGraph()
+        g.add_nodes_from(range(len(members)))
+        g.add_edges_from(zip(*np.nonzero(order)))
+        key = {k: (-score[k], min(self.names[i] for i in members[k])) for k in g.nodes}
+        return list(nx.lexicographical_topological_sort(g, key=lambda k: key[k]))
+
+
+def _closure(order: np.ndarray) -> np.ndarray:
+    reach = order.copy()
+    while True:
+        nxt = reach | ((reach.astype(int) @ reach.astype(int)) > 0)
+        if (nxt == reach).all():
+            return reach
+        reach = nxt
+
+
+def _acyclic(order: np.ndarray, strength: np.ndarray) -> np.ndarray:
+    """Break precedence cycles (inconsistent data) by dropping the least demonstrated edges first."""
+    if not np.diag(_closure(order)).any():
+        return order
+    g = nx.DiGraph()
+    g.add_nodes_from(range(order.shape[0]))
+    kept = np.zeros_like(order)
+    for a, b in sorted(zip(*np.nonzero(order)), key=lambda e: -(strength[e] - strength[e[::-1]])):
+        if not nx.has_path(g, b, a):
+            g.add_edge(a, b)
+            kept[a, b] = True
+    return kept
+
+
+def _unique_names(names: list[str]) -> list[str]:
+    seen: Counter[str] = Counter()
+    out = []
+    for n in names:
+        seen[n] += 1
+        out.append(n if seen[n] == 1 else f"{n}_{seen[n]}")
+    return out
+

@@ -1,0 +1,374 @@
+"""The temporal task model: per ordered action pair, the weighted frequencies of the 13 relations.
+
+Paper, Section IV-C. The graph is fully connected over the actions; edge (a, b) holds how often (weighted)
+each relation was observed between a segment of a and a segment of b, and the contrary edge (b, a) holds
+the inverses. Hands are abstracted away.
+
+Frequencies are accumulated in fixed point (:data:`WEIGHT_QUANTUM` per unit) so that adding the same
+demonstrations in any order gives exactly the same model, whatever the weights.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import pathlib
+from dataclasses import dataclass
+from typing import Any, Iterable
+
+import numpy as np
+
+from ttm.allen import DEFAULT_MARGIN, INVERSE_INDEX, RELATIONS, Relation, parse_relation, relate_arrays
+from ttm.demonstration import Demonstration
+from ttm.errors import InputError
+from ttm.files import write_atomic
+
+MODEL_FORMAT = "ttm-model/1"
+WEIGHT_QUANTUM = 1e-6
+"""Frequencies are integers in units of this weight; a demonstration's weight is rounded to it."""
+
+_N = len(RELATIONS)
+
+
+class ModelError(InputError):
+    """An invalid model file or model operation; the message names the file and the item."""
+
+
+@dataclass(frozen=True)
+class ModelArrays:
+    """A read-only snapshot of a model for inference, indexed like ``actions``.
+
+    Attributes:
+        actions: action names.
+        frequencies: (n, n, 13) weighted relation frequencies, ``[a, b, r]`` = how often a r b.
+        together: (n, n) weight of the demonstrations showing both actions; the diagonal is the
+            support of each action.
+        first_before: (n, n) number of demonstrations (unweighted) in which a first starts strictly before b.
+        total_weight: the summed weight of all demonstrations.
+    """
+
+    actions: tuple[str, ...]
+    frequencies: np.ndarray
+    together: np.ndarray
+    first_before: np.ndarray
+    total_weight: float
+
+
+class TemporalTaskModel:
+    """An incrementally learned, weighted temporal task model.
+
+    Args:
+        margin: the soft Allen margin in seconds used to relate segments (default 0.33 s).
+
+    Example:
+        >>> model = TemporalTaskModel()
+        >>> for demo in load_demonstrations("tasks/cleanup/demonstrations"):   # doctest: +SKIP
+        ...     model.add(demo)
+        >>> model.forbid("pour milk", Relation.BEFORE, "pour cereals")         # doctest: +SKIP
+    """
+
+    def __init__(self, margin: float = DEFAULT_MARGIN):
+        if not (isinstance(margin, (int, float)) and math.isfinite(margin) and margin >= 0):
+            raise ModelError(f"margin must be a finite number >= 0 seconds, got {margin!r}")
+        self.margin = float(margin)
+        self._names: list[str] = []
+        self._index: dict[str, int] = {}
+        self._freq = np.zeros((0, 0, _N), dtype=np.int64)
+        self._together = np.zeros((0, 0), dtype=np.int64)
+        self._first = np.zeros((0, 0), dtype=np.int64)
+        self._total = 0
+        self._count = 0
+        self._forbidden: set[tuple[str, int, str]] = set()
+
+    # ---------------------------------------------------------------------------------------- reading
+
+    @property
+    def actions(self) -> tuple[str, ...]:
+        """The actions seen so far, in order of first appearance."""
+        return tuple(self._names)
+
+    @property
+    def n_demonstrations(self) -> int:
+        return self._count
+
+    @property
+    def total_weight(self) -> float:
+        return self._total * WEIGHT_QUANTUM
+
+    @property
+    def forbidden(self) -> frozenset[tuple[str, Relation, str]]:
+        """The ``(a, relation, b)`` frequencies frozen at zero by :meth:`forbid` (one per pair, as given)."""
+        return frozenset((a, RELATIONS[r], b) for a, r, b in self._forbidden)
+
+    def _id(self, action: str) -> int:
+        try:
+            return self._index[action]
+        except KeyError:
+            raise ModelError(f"unknown action {action!r} (the model has {len(self._names)} actions)") from None
+
+    def frequencies(self, a: str, b: str) -> dict[Relation, float]:
+        """The weighted frequency of every relation observed from action ``a`` to action ``b``."""
+        row = self._freq[self._id(a), self._id(b)]
+        return {r: float(row[i]) * WEIGHT_QUANTUM for i, r in enumerate(RELATIONS)}
+
+    def support(self, action: str) -> float:
+        """The summed weight of the demonstrations that show ``action``."""
+        i = self._id(action)
+        return float(self._together[i, i]) * WEIGHT_QUANTUM
+
+    def arrays(self) -> ModelArrays:
+        """A snapshot for inference (copies: later updates do not change it)."""
+        n = len(self._names)
+        return ModelArrays(
+            actions=tuple(self._names),
+            frequencies=self._freq[:n, :n].astype(float) * WEIGHT_QUANTUM,
+            together=self._together[:n, :n].astype(float) * WEIGHT_QUANTUM,
+            first_before=self._first[:n, :n].copy(),
+            total_weight=self.total_weight,
+        )
+
+    # ---------------------------------------------------------------------------------------- updating
+
+    def _ids(self, actions: Iterable[str]) -> np.ndarray:
+        ids = []
+        for a in actions:
+            i = self._index.get(a)
+            if i is None:
+                i = self._index[a] = len(self._names)
+                self._names.append(a)
+            ids.append(i)
+        n = len(self._names)
+        if n > self._freq.shape[0]:  # grow by doubling: amortised O(1) per new action
+            cap = max(8, 2 * self._freq.shape[0], n)
+            old = self._freq.shape[0]
+            for name in ("_freq", "_together", "_first"):
+                grown = np.zeros((cap, cap) + getattr(self, name).shape[2:], dtype=np.int64)
+                grown[:old, :old] = getattr(self, name)
+                setattr(self, name, grown)
+        return np.asarray(ids, dtype=np.int64)
+
+    def add(self, demo: Demonstration, weight: float | None = None) -> None:
+        """Add one demonstration: every pair of segments of different actions counts its relation.
+
+        Args:
+            demo: the demonstration; all its tracks count alike (hands are abstracted away).
+            weight: overrides ``demo.weight``.
+
+        Raises:
+            ModelError: for a negative or non-finite weight.
+        """
+        self.update([demo], weight)
+
+    def update(self, demos: Iterable[Demonstration], weight: float | None = None) -> None:
+        """Add many demonstrations at once; the same model as :meth:`add` one by one, much faster.
+
+        Repeated occurrences of an action count every pair of occurrences; pairs of occurrences of the
+        same action are not counted (the model has no self-edges). All weights are checked before the
+        model changes.
+        """
+        demos = list(demos)
+        units = np.array([self._weight_units(d, weight) for d in demos], dtype=np.int64)
+        sizes = np.array([sum(len(t) for t in d.tracks.values()) for d in demos], dtype=np.int64)
+        segments = [s for d in demos for t in d.tracks.values() for s in t]
+        ids = self._ids(s.action for s in segments)
+        starts = np.fromiter((s.start for s in segments), float, len(segments))
+        ends = np.fromiter((s.end for s in segments), float, len(segments))
+        n = len(self._names)
+        offsets = np.concatenate([[0], np.cumsum(sizes)])
+        # Chunks bound the memory of the pairwise arrays (about 2 million pairs at a time).
+        chunk_start = 0
+        pairs_per_demo = sizes * (sizes - 1) // 2
+        while chunk_start < len(demos):
+            stop = chunk_start + max(1, int(np.searchsorted(np.cumsum(pairs_per_demo[chunk_start:]), 2_000_000)))
+            self._count_pairs(ids, starts, ends, units, offsets, sizes, range(chunk_start, min(stop, len(demos))))
+            chunk_start = stop
+        demo_of = np.repeat(np.arange(len(demos)), sizes)
+        presence = np.zeros((len(demos), n))
+        presence[demo_of, ids] = 1.0
+        # Float sums of integers below 2**53 are exact, so the result does not depend on the order.
+        self._together[:n, :n] += np.rint((presence * units[:, None]).T @ presence).astype(np.int64)
+        first = np.full((len(demos), n), np.inf)
+        np.minimum.at(first, (demo_of, ids), starts)
+        step = max(1, 4_000_000 // max(1, n * n))
+        for k in range(0, len(demos), step):
+            f = first[k:k + step]
+            self._first[:n, :n] += ((f[:, :, None] < f[:, None, :]) & np.isfinite(f)[:, None, :]).sum(axis=0)
+        self._total += int(units.sum())
+        self._count += len(demos)
+        self._apply_forbidden()
+
+    @staticmethod
+    def _weight_units(demo: Demonstration, weight: float | None) -> int:
+        w = demo.weight if weight is None else weight
+        if isinstance(w, bool) or not isinstance(w, (int, float)) or not math.isfinite(w) or w < 0:
+            raise ModelError(f"demonstration {demo.name!r}: weight must be a finite number >= 0, got {w!r}")
+        return int(round(w / WEIGHT_QUANTUM))
+
+    def _count_pairs(self, ids, starts, ends, units, offsets, sizes, demos: range) -> None:
+        i = np.concatenate([_upper_pairs(int(sizes[k]))[0] + offsets[k] for k in demos])
+        j = np.concatenate([_upper_pairs(int(sizes[k]))[1] + offsets[k] for k in demos])
+        w = np.concatenate([np.full(_upper_pairs(int(sizes[k]))[0].size, units[k], dtype=np.int64) for k in demos])
+        keep = ids[i] != ids[j]
+        i, j, w = i[keep], j[keep], w[keep]
+        rel = relate_arrays(starts[i], ends[i], starts[j], ends[j], self.margin)
+        cap = self._freq.shape[0]
+        flat = np.concatenate([(ids[i] * cap + ids[j]) * _N + rel, (ids[j] * cap + ids[i]) * _N + INVERSE_INDEX[rel]])
+        np.add.at(self._freq.reshape(-1), flat, np.concatenate([w, w]))
+
+    def forbid(self, a: str, relation: Relation | str, b: str) -> None:
+        """Freeze the frequency of ``a relation b`` at zero for good, and the contrary edge's inverse.
+
+        The paper's "never pour the milk before the cereals": ``forbid("pour milk", "before",
+        "pour cereals")``. Actions not seen yet are accepted: the rule applies once they appear.
+
+        Raises:
+            ModelError: for an unknown relation or ``a == b``.
+        """
+        try:
+            r = parse_relation(relation) if isinstance(relation, str) else relation
+        except ValueError as e:
+            raise ModelError(str(e)) from None
+        if a == b:
+            raise ModelError(f"forbid needs two different actions, got {a!r} twice")
+        self._forbidden.add((a, r.index, b))
+        self._apply_forbidden()
+
+    def _apply_forbidden(self) -> None:
+        for a, r, b in self._forbidden:
+            if a in self._index and b in self._index:
+                ia, ib = self._index[a], self._index[b]
+                self._freq[ia, ib, r] = 0
+                self._freq[ib, ia, INVERSE_INDEX[r]] = 0
+
+    def copy(self) -> "TemporalTaskModel":
+        """An independent copy."""
+        other = TemporalTaskModel(self.margin)
+        other._names, other._index = list(self._names), dict(self._index)
+        other._freq, other._together, other._first = self._freq.copy(), self._together.copy(), self._first.copy()
+        other._total, other._count, other._forbidden = self._total, self._count, set(self._forbidden)
+        return other
+
+    # ---------------------------------------------------------------------------------------- comparing
+
+    def _canonical(self) -> tuple:
+        n = len(self._names)
+        order = np.argsort(np.array(self._names, dtype=object)) if n else np.zeros(0, dtype=np.int64)
+        ix = np.ix_(order, order)
+        return (
+            self.margin, self._total, self._count, frozenset(self._forbidden), tuple(sorted(self._names)),
+            self._freq[:n, :n][ix].tobytes(), self._together[:n, :n][ix].tobytes(), self._first[:n, :n][ix].tobytes(),
+        )
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, TemporalTaskModel) and self._canonical() == other._canonical()
+
+    def __repr__(self) -> str:
+        return (
+            f"TemporalTaskModel({len(self._names)} actions, {self._count} demonstrations, "
+            f"weight {self.total_weight:g}, margin {self.margin:g} s)"
+        )
+
+    # ---------------------------------------------------------------------------------------- files
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``ttm-model/1`` document: one edge per unordered pair (``from`` < ``to``); the contrary edge
+        holds the inverses and is not written."""
+        names = sorted(self._names)
+        edges = []
+        for x, a in enumerate(names):
+            ia = self._index[a]
+            for b in names[x + 1:]:
+                ib = self._index[b]
+                if self._together[ia, ib] == 0:
+                    continue
+                row = self._freq[ia, ib]
+                edges.append({
+                    "from": a, "to": b,
+                    "together": float(self._together[ia, ib]) * WEIGHT_QUANTUM,
+                    "first_before": [int(self._first[ia, ib]), int(self._first[ib, ia])],
+                    "frequencies": {RELATIONS[r].value: float(row[r]) * WEIGHT_QUANTUM for r in np.flatnonzero(row)},
+                })
+        return {
+            "format": MODEL_FORMAT,
+            "margin": self.margin,
+            "demonstrations": self._count,
+            "total_weight": self.total_weight,
+            "actions": [{"name": a, "support": self.support(a)} for a in names],
+            "edges": edges,
+            "forbidden": [
+                {"from": a, "relation": RELATIONS[r].value, "to": b} for a, r, b in sorted(self._forbidden)
+            ],
+        }
+
+    def save(self, path: str | pathlib.Path) -> None:
+        """Write the model as JSON, atomically: a crash mid-save leaves the old file whole."""
+        write_atomic(path, json.dumps(self.to_dict(), indent=1) + "\n")
+
+    @classmethod
+    def from_dict(cls, d: Any, file: str | None = None) -> "TemporalTaskModel":
+        """Read a ``ttm-model/1`` document.
+
+        Raises:
+            ModelError: naming the file and the item at fault.
+        """
+        where = f"{file}: " if file else ""
+        if not isinstance(d, dict) or d.get("format") != MODEL_FORMAT:
+            got = d.get("format") if isinstance(d, dict) else type(d).__name__
+            raise ModelError(f"{where}not a {MODEL_FORMAT} document (format: {got!r})")
+        try:
+            model = cls(d["margin"])
+            actions = [a["name"] for a in d["actions"]]
+            model._ids(actions)
+            for a in d["actions"]:
+                i = model._index[a["name"]]
+                model._together[i, i] = _units(a["support"])
+            for k, e in enumerate(d["edges"]):
+                ia, ib = model._id(e["from"]), model._id(e["to"])
+                model._together[ia, ib] = model._together[ib, ia] = _units(e["together"])
+                model._first[ia, ib], model._first[ib, ia] = (int(v) for v in e["first_before"])
+                for name, value in e["frequencies"].items():
+                    r = parse_relation(name).index
+                    model._freq[ia, ib, r] = _units(value)
+                    model._freq[ib, ia, INVERSE_INDEX[r]] = _units(value)
+            for f in d.get("forbidden", []):
+                model._forbidden.add((f["from"], parse_relation(f["relation"]).index, f["to"]))
+            model._count = int(d["demonstrations"])
+            model._total = _units(d["total_weight"])
+        except ModelError as e:
+            raise ModelError(f"{where}{e}") from None
+        except (KeyError, TypeError, ValueError, AttributeError) as e:
+            raise ModelError(f"{where}malformed model: {type(e).__name__}: {e}") from None
+        return model
+
+    @classmethod
+    def load(cls, path: str | pathlib.Path) -> "TemporalTaskModel":
+        """Read a model file written by :meth:`save`.
+
+        Raises:
+            ModelError: for a missing, empty or malformed file, naming it.
+        """
+        try:
+            text = pathlib.Path(path).read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as e:
+            raise ModelError(f"{path}: cannot read model: {getattr(e, 'strerror', None) or e}") from None
+        if not text.strip():
+            raise ModelError(f"{path}: empty file")
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as e:
+            raise ModelError(f"{path}: malformed JSON at line {e.lineno}, column {e.colno}: {e.msg}") from None
+        return cls.from_dict(data, str(path))
+
+
+@functools.lru_cache(maxsize=256)
+def _upper_pairs(size: int) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs i < j of ``size`` segments (cached: demonstrations repeat their sizes)."""
+    return np.triu_indices(size, k=1)
+
+
+def _units(value: Any) -> int:
+    v = float(value)
+    if not math.isfinite(v) or v < 0:
+        raise ValueError(f"weight {value!r} is not a finite number >= 0")
+    return int(round(v / WEIGHT_QUANTUM))
