@@ -270,8 +270,8 @@ def test_motor_valid_set_has_216_demonstrations():
     demos = load_demonstrations(MOTOR / "demonstrations")
     assert len(demos) == 216
     assert all(check(spec, d) is None for d in demos)
-    firsts = {d.segments[0][1].object for d in demos}
-    assert firsts == {"housing", "gearbox_lid", "motor", "gearbox"}
+    firsts = {d.segments[0][1].action for d in demos}  # the hold starts each subtask; both come first
+    assert firsts == {"hold motor", "hold gearbox"}
 
 
 def test_motor_files_are_the_generator_output(tmp_path):
