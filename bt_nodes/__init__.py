@@ -1,1 +1,32 @@
-"""py_trees execution layer for temporal task models."""
+"""py_trees execution layer for temporal task models (depends on :mod:`ttm` and py_trees only).
+
+Embed :class:`AdmissibleSubtaskSelector` in any tree, or build the whole task with :func:`build_tree`.
+
+Modules: :mod:`bt_nodes.selector` (the selector and its blackboard records), :mod:`bt_nodes.subtask`
+(subtask subtrees, :func:`build_tree`, the skill interface), :mod:`bt_nodes.hands` (run-time arm
+allocation), :mod:`bt_nodes.synchronise` (fixed relations between threads at run time),
+:mod:`bt_nodes.display` (text and DOT views) and :mod:`bt_nodes.ticklog` (the JSON-lines tick log).
+"""
+
+from bt_nodes.hands import HANDS_NAMESPACE, AcquireHand, HandSlot, Thread
+from bt_nodes.selector import BLACKBOARD_NAMESPACE, AdmissibleSubtaskSelector, default_namespace, failure_reason
+from bt_nodes.subtask import MissingSkillError, build_tree, check_skills, subtask_tree
+from bt_nodes.synchronise import RelationGate, SubtaskParallel, Synchroniser
+
+__all__ = [
+    "AcquireHand",
+    "AdmissibleSubtaskSelector",
+    "BLACKBOARD_NAMESPACE",
+    "HANDS_NAMESPACE",
+    "HandSlot",
+    "MissingSkillError",
+    "RelationGate",
+    "SubtaskParallel",
+    "Synchroniser",
+    "Thread",
+    "build_tree",
+    "check_skills",
+    "default_namespace",
+    "failure_reason",
+    "subtask_tree",
+]

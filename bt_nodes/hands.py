@@ -1,0 +1,117 @@
+"""Run-time hand allocation: each thread of a subtask works with an arm chosen when the thread starts.
+
+The task model abstracts hands away (DESIGN.md), so the tree decides them at run time. A
+:class:`HandSlot` is what a skill factory receives as ``hand``: a placeholder, empty when the tree is
+built, that holds the arm while its thread runs. A thread is a :class:`Thread` (a memory Sequence) whose
+first child, :class:`AcquireHand`, takes a free arm (waiting, RUNNING, while none is free) and whose
+``terminate`` gives it back, whatever the outcome. A skill that must use a given arm says so when it is
+built (``hand.prefer = "left"``); a skill that picks its own arm may ignore the slot.
+
+Blackboard: ``/hands/holders`` (:data:`HANDS_NAMESPACE`) is a dict arm -> the label of the slot holding
+it (None when free), shared by every thread of every tree in the process.
+"""
+
+from __future__ import annotations
+
+import typing
+
+import py_trees
+from py_trees.common import Access, Status
+
+HANDS_NAMESPACE = "/hands"
+"""Blackboard namespace of the hand table (key ``holders``)."""
+
+DEFAULT_ARMS = ("right", "left")
+"""The arms of a bimanual robot, in order of preference."""
+
+
+class HandSlot:
+    """The arm one thread works with: None until the thread has acquired one.
+
+    Args:
+        label: names the thread in the hand table and in messages (``"soy_milk"``, ``"muesli thread 2"``).
+        arms: the arms this thread may use, in order of preference.
+        prefer: an arm a skill requires; the thread then waits for that arm.
+
+    Attributes:
+        side: the arm held now (``"left"``/``"right"``), or None.
+    """
+
+    def __init__(self, label: str, arms: typing.Sequence[str] = DEFAULT_ARMS, prefer: str | None = None):
+        self.label = label
+        self.arms = tuple(arms)
+        self.prefer = prefer
+        self.side: str | None = None
+
+    def __repr__(self) -> str:
+        return f"HandSlot({self.label!r}, side={self.side!r})"
+
+
+def _hand_table(behaviour: py_trees.behaviour.Behaviour) -> py_trees.blackboard.Client:
+    client = behaviour.attach_blackboard_client(name=behaviour.name, namespace=HANDS_NAMESPACE)
+    client.register_key("holders", access=Access.WRITE)
+    return client
+
+
+def _holders(client: py_trees.blackboard.Client, arms: typing.Sequence[str]) -> dict[str, str | None]:
+    holders = dict(client.get("holders")) if client.exists("holders") else {}
+    for arm in arms:
+        holders.setdefault(arm, None)
+    return holders
+
+
+class AcquireHand(py_trees.behaviour.Behaviour):
+    """Take a free arm for a slot: SUCCESS once held, RUNNING while none (or not the preferred one) is free.
+
+    Args:
+        slot: the slot to fill.
+        name: the behaviour name (default ``"acquire hand"``).
+    """
+
+    def __init__(self, slot: HandSlot, name: str = "acquire hand"):
+        super().__init__(name=name)
+        self.slot = slot
+        self._table = _hand_table(self)
+
+    def update(self) -> Status:
+        """Hold an arm, or say which arms are busy and with what."""
+        holders = _holders(self._table, self.slot.arms)
+        if self.slot.side is not None and holders.get(self.slot.side) == self.slot.label:
+            return Status.SUCCESS
+        wanted = [self.slot.prefer] if self.slot.prefer else list(self.slot.arms)
+        for arm in wanted:
+            if holders.get(arm) is None:
+                holders[arm] = self.slot.label
+                self._table.set("holders", holders)
+                self.slot.side = arm
+                self.feedback_message = f"{self.slot.label} uses the {arm} arm"
+                return Status.SUCCESS
+        busy = ", ".join(f"{arm}: {holders[arm]}" for arm in wanted)
+        self.feedback_message = f"waiting for a free arm ({busy})"
+        return Status.RUNNING
+
+
+class Thread(py_trees.composites.Sequence):
+    """One thread of a subtask: acquire an arm, run the actions in order, give the arm back.
+
+    Args:
+        name: the behaviour name.
+        slot: the hand slot its skills were built with.
+        actions: the skill behaviours, in order.
+    """
+
+    def __init__(self, name: str, slot: HandSlot, actions: typing.Sequence[py_trees.behaviour.Behaviour]):
+        super().__init__(name=name, memory=True, children=[AcquireHand(slot), *actions])
+        self.slot = slot
+        self._table = _hand_table(self)
+
+    def terminate(self, new_status: Status) -> None:
+        """Release the arm on any outcome (done, failed or halted)."""
+        side = self.slot.side
+        if side is None:
+            return
+        holders = _holders(self._table, self.slot.arms)
+        if holders.get(side) == self.slot.label:
+            holders[side] = None
+            self._table.set("holders", holders)
+        self.slot.side = None

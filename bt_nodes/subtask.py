@@ -1,0 +1,139 @@
+"""Subtask subtrees from a TaskStructure and skills, and the whole task tree: :func:`build_tree`.
+
+``skills`` maps an action verb to a factory ``factory(action, obj, hand) -> Behaviour``:
+
+* ``action``: the full action name, ``"lift soy_milk"`` (name the behaviour by it, so trees and
+  messages read well);
+* ``obj``: the object, ``"soy_milk"`` (None for an action without one);
+* ``hand``: a :class:`~bt_nodes.hands.HandSlot`, empty at build time; read ``hand.side`` when the
+  behaviour starts (``initialise``) to know which arm to move, or set ``hand.prefer`` at build time when
+  the skill needs a particular arm.
+
+Skill behaviours follow the py_trees lifecycle: ``initialise`` starts the work, ``update`` never blocks,
+``terminate(INVALID)`` cancels it, and ``feedback_message`` says what happens and, on FAILURE, why (the
+selector records it as the reason, e.g. ``"not visible"``).
+
+A unimanual subtask becomes a :class:`~bt_nodes.hands.Thread` (a memory Sequence: acquire an arm, then
+the thread's actions); a subtask with more threads a :class:`~bt_nodes.synchronise.SubtaskParallel` of
+threads, each action bound by a fixed relation to another thread wrapped in a
+:class:`~bt_nodes.synchronise.RelationGate`. Every subtask subtree is named by the subtask's name, so
+the selector's records and messages read ``cereal_bars``, ``soy_milk``, ...
+"""
+
+from __future__ import annotations
+
+import typing
+
+import py_trees
+
+from bt_nodes.hands import DEFAULT_ARMS, HandSlot, Thread
+from bt_nodes.selector import AdmissibleSubtaskSelector, ConstraintSource, Order
+from bt_nodes.synchronise import Condition, RelationGate, SubtaskParallel, Synchroniser, conditions
+from ttm.demonstration import split_action
+from ttm.structure import Subtask, TaskStructure
+
+SkillFactory = typing.Callable[[str, typing.Optional[str], HandSlot], py_trees.behaviour.Behaviour]
+Skills = typing.Mapping[str, SkillFactory]
+
+
+class MissingSkillError(LookupError):
+    """The skill library has no factory for some actions of a task; the message names each of them."""
+
+    def __init__(self, missing: typing.Sequence[tuple[str, str]], known: typing.Iterable[str]):
+        self.missing = tuple(missing)
+        listed = ", ".join(f"{action!r} (subtask {where})" for action, where in self.missing)
+        have = ", ".join(sorted(known)) or "none"
+        super().__init__(f"no skill for {listed}; skills exist for: {have}")
+
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
+def check_skills(structure: TaskStructure, skills: Skills) -> None:
+    """Raise :class:`MissingSkillError` naming every action of ``structure`` whose verb has no skill."""
+    missing = [
+        (action, s.name)
+        for s in structure.subtasks
+        for thread in s.threads
+        for action in thread
+        if split_action(action)[0] not in skills
+    ]
+    if missing:
+        raise MissingSkillError(missing, skills)
+
+
+def _skill(action: str, skills: Skills, hand: HandSlot) -> py_trees.behaviour.Behaviour:
+    verb, obj = split_action(action)
+    behaviour = skills[verb](action, obj, hand)
+    if not isinstance(behaviour, py_trees.behaviour.Behaviour):
+        raise TypeError(f"the skill for {verb!r} returned {type(behaviour).__name__} for {action!r}, not a py_trees Behaviour")
+    return behaviour
+
+
+def subtask_tree(subtask: Subtask, skills: Skills, arms: typing.Sequence[str] = DEFAULT_ARMS) -> py_trees.behaviour.Behaviour:
+    """The subtree of one subtask, named by the subtask's name.
+
+    Args:
+        subtask: its threads and fixed relations.
+        skills: verb -> factory (see the module documentation).
+        arms: the robot's arms, in order of preference.
+
+    Raises:
+        MissingSkillError: for an action without a skill.
+    """
+    check_skills(TaskStructure(subtasks=(subtask,)), skills)
+    if len(subtask.threads) == 1:
+        slot = HandSlot(subtask.name, arms)
+        return Thread(subtask.name, slot, [_skill(a, skills, slot) for a in subtask.threads[0]])
+    thread_of = {a: i for i, thread in enumerate(subtask.threads) for a in thread}
+    rules: dict[str, list[Condition]] = {}
+    for relation in subtask.relations:
+        ts, tt = thread_of.get(relation.source), thread_of.get(relation.target)
+        if ts is None or tt is None or ts == tt:
+            continue  # within one thread the thread's order already holds
+        for c in conditions(relation):
+            rules.setdefault(c.action, []).append(c)
+    sync = Synchroniser()
+    threads = []
+    for i, thread in enumerate(subtask.threads):
+        slot = HandSlot(f"{subtask.name} thread {i + 1}", arms)
+        actions = []
+        for a in thread:
+            skill = _skill(a, skills, slot)
+            actions.append(RelationGate(a, skill, sync, rules[a]) if a in rules else skill)
+        threads.append(Thread(slot.label, slot, actions))
+    return SubtaskParallel(subtask.name, threads, sync)
+
+
+def build_tree(
+    structure: TaskStructure,
+    skills: Skills,
+    name: str = "task",
+    constraints: ConstraintSource | None = None,
+    order: Order | None = None,
+    retries: int = 3,
+    arms: typing.Sequence[str] = DEFAULT_ARMS,
+) -> AdmissibleSubtaskSelector:
+    """The task as a tree: an :class:`AdmissibleSubtaskSelector` over one subtree per subtask.
+
+    Every action is checked for a skill before anything is built, so a missing skill is an error now,
+    not in the middle of a run.
+
+    Args:
+        structure: the inferred subtasks and their precedence.
+        skills: verb -> factory ``(action, obj, hand) -> Behaviour``.
+        name: the selector's name (and blackboard namespace, ``/admissible/<name>``).
+        constraints: what the selector reads at each choice (default: ``structure``); pass
+            ``lambda: infer(model)`` to follow a model updated while the tree runs.
+        order: the selector's preference (default: the most often demonstrated order).
+        retries: attempts per subtask.
+        arms: the robot's arms, in order of preference.
+
+    Raises:
+        MissingSkillError: naming every action without a skill.
+    """
+    check_skills(structure, skills)
+    children = [subtask_tree(s, skills, arms) for s in structure.subtasks]
+    return AdmissibleSubtaskSelector(
+        name, structure if constraints is None else constraints, children, order=order, retries=retries
+    )
