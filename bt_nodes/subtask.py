@@ -91,8 +91,10 @@ def subtask_tree(subtask: Subtask, skills: Skills, arms: typing.Sequence[str] = 
         ts, tt = thread_of.get(relation.source), thread_of.get(relation.target)
         if ts is None or tt is None or ts == tt:
             continue  # within one thread the thread's order already holds
+        rules.setdefault(relation.source, [])  # both ends need a gate: it stamps their events
+        rules.setdefault(relation.target, [])
         for c in conditions(relation):
-            rules.setdefault(c.action, []).append(c)
+            rules[c.action].append(c)
     sync = Synchroniser()
     threads = []
     for i, thread in enumerate(subtask.threads):

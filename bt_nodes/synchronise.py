@@ -135,7 +135,7 @@ class RelationGate(py_trees.decorators.Decorator):
         return None
 
     def tick(self) -> typing.Iterator[py_trees.behaviour.Behaviour]:
-        """Wait for the start rules, tick the skill, then wait for the end rules.
+        """Tick the skill only between its start and its end, then settle the status in :meth:`update`.
 
         Yields:
             the skill's behaviours while it runs, then this gate.
@@ -145,30 +145,32 @@ class RelationGate(py_trees.decorators.Decorator):
             self.initialise()
         if a not in sync.started:
             sync.ready.setdefault(a, sync.passes)
-            why = self._blocked(at_start=True)
-            if why:
-                self.status, self.feedback_message = Status.RUNNING, why
-                yield self
-                return
-            sync.started[a] = sync.passes
-        if a not in sync.ended:
+            if self._blocked(at_start=True) is None:
+                sync.started[a] = sync.passes
+        if a in sync.started and a not in sync.ended:
             yield from self.decorated.tick()
+        new_status = self.update()
+        if new_status != Status.RUNNING:
+            self.stop(new_status)
+        self.status = new_status
+        yield self
+
+    def update(self) -> Status:
+        """RUNNING while the start or the end is held or the skill runs; the skill's FAILURE otherwise."""
+        sync, a = self.synchroniser, self.action
+        if a not in sync.started:
+            self.feedback_message = self._blocked(at_start=True) or ""
+            return Status.RUNNING
+        if a not in sync.ended:
+            self.feedback_message = ""  # the skill says what happens and why it failed
+            if self.decorated.status == Status.RUNNING:
+                return Status.RUNNING
             if self.decorated.status != Status.SUCCESS:
-                status = Status.RUNNING if self.decorated.status == Status.RUNNING else Status.FAILURE
-                self.feedback_message = ""  # the skill says what happens and why it failed
-                if status != Status.RUNNING:
-                    self.stop(status)
-                self.status = status
-                yield self
-                return
+                return Status.FAILURE
             sync.ended[a] = sync.passes
         why = self._blocked(at_start=False)
         self.feedback_message = why or ""
-        if why:
-            self.status = Status.RUNNING
-        else:
-            self.stop(Status.SUCCESS)
-        yield self
+        return Status.RUNNING if why else Status.SUCCESS
 
 
 class SubtaskParallel(py_trees.composites.Parallel):

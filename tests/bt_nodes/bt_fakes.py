@@ -26,6 +26,7 @@ class World:
         on_top: object -> the object lying on it.
         in_box: objects cleared.
         events: (tick, event, action, arm) with event in start/end/fail/cancel.
+        duration: ticks a skill takes; ``durations`` overrides it per action.
     """
 
     hidden_by: dict[str, str] = field(default_factory=dict)
@@ -33,6 +34,7 @@ class World:
     in_box: list[str] = field(default_factory=list)
     events: list[tuple[int, str, str, str | None]] = field(default_factory=list)
     duration: int = 2
+    durations: dict[str, int] = field(default_factory=dict)
     tick: int = 0
 
     def log(self, event: str, action: str, arm: str | None) -> None:
@@ -54,7 +56,7 @@ class Skill(py_trees.behaviour.Behaviour):
         self.left = 0
 
     def initialise(self) -> None:
-        self.left = self.world.duration
+        self.left = self.world.durations.get(self.name, self.world.duration)
         self.feedback_message = ""
         self.world.log("start", self.name, self.hand.side if self.hand else None)
 
