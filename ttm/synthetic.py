@@ -347,8 +347,12 @@ def _threads(s: SubtaskSpec) -> list[tuple[str, ...]]:
     threads = []
     for comp in nx.weakly_connected_components(g):
         sub = g.subgraph(comp)
-        path = list(nx.topological_sort(sub)) if nx.is_directed_acyclic_graph(sub) else sorted(comp, key=order.get)
-        threads.append(tuple(path))
+        if not nx.is_directed_acyclic_graph(sub) or any(d > 1 for _, d in sub.in_degree) or any(d > 1 for _, d in sub.out_degree):
+            raise SpecError(
+                f"subtask {s.name!r}: the meets chain of {', '.join(sorted(comp, key=order.get))} branches or "
+                f"closes a cycle; a thread is one hand's sequence of actions"
+            )
+        threads.append(tuple(nx.topological_sort(sub)))
     return sorted(threads, key=lambda t: order[t[0]])
 
 
@@ -428,17 +432,17 @@ def hand_assignments(spec: TaskSpec, subtask: str) -> list[dict[str, str]]:
     """Every admissible assignment of hands to the actions of a subtask (action name -> hand).
 
     A thread (a ``meets`` chain) goes to one hand all its actions allow; two threads of one hand must be
-    ordered by the constraints.
+    ordered by the constraints, whatever the discrete duration choices.
     """
     s = spec.subtask(subtask)
     threads = _threads(s)
     index = {a.name: k for k, a in enumerate(s.actions)}
-    d = _network(spec, s, [a.duration.bounds[0] if a.duration.choices else None for a in s.actions], subtask)
+    networks = [_network(spec, s, durations, subtask) for durations in _duration_variants(s)]
     options = [sorted(set.intersection(*(set(s.action(a).hands) for a in t)) & set(spec.hands), key=spec.hands.index) for t in threads]
 
     def ordered(t1: tuple[str, ...], t2: tuple[str, ...]) -> bool:
         def before(a: str, b: str) -> bool:  # a ends no later than b starts in every solution
-            return d[2 * index[b], 2 * index[a] + 1] <= 1e-9
+            return all(d[2 * index[b], 2 * index[a] + 1] <= 1e-9 for d in networks)
 
         return all(before(a, b) for a in t1 for b in t2) or all(before(b, a) for a in t1 for b in t2)
 

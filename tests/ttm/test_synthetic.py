@@ -287,3 +287,10 @@ def test_motor_ground_truth_has_no_order_between_subtasks():
     assert gt.precedence == ()
     assert [s.kind for s in gt.subtasks] == ["bimanual", "bimanual"]
     assert gt.subtask("housing").relation("hold motor", "unscrew housing").value == "contains"
+
+
+def test_branching_meets_chain_is_an_error():
+    d = spec_dict()  # lift cup and hold bowl would both end where pour cup starts, in one hand
+    d["subtasks"][0]["constraints"].append({"from": "hold bowl", "relation": "meets", "to": "pour cup"})
+    with pytest.raises(SpecError, match="branches"):
+        TaskSpec.from_dict(d)
