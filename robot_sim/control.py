@@ -1,0 +1,129 @@
+"""Arm control: Cartesian straight-line moves tracked by differential IK, and the gripper.
+
+The controller keeps a commanded joint posture and integrates IK steps towards a moving Cartesian reference
+on a scratch ``MjData``; the joints' position servos follow the commanded posture.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from robot_sim import ik
+from robot_sim.arm import MAX_OPENING, ArmIndex
+
+#: Gripper pointing straight down, fingers closing along world y (a rotation of +90 deg about y).
+TOP_DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+#: Default Cartesian speed (m/s) and turning rate (rad/s) of moves.
+SPEED = 0.35
+TURN_RATE = 2.0
+
+
+def top_down(yaw: float) -> np.ndarray:
+    """Gripper orientation pointing down with the fingers closing along the horizontal direction ``yaw``."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ TOP_DOWN
+
+
+@dataclass(frozen=True)
+class Move:
+    """A straight-line move of the grip site with a smooth (cubic) time profile."""
+
+    start_time: float
+    duration: float
+    start_pos: np.ndarray
+    end_pos: np.ndarray
+    start_quat: np.ndarray
+    end_quat: np.ndarray
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Reference position and rotation matrix at time ``t``."""
+        s = np.clip((t - self.start_time) / self.duration, 0.0, 1.0)
+        s = s * s * (3 - 2 * s)
+        quat = np.empty(4)
+        # slerp by integrating the relative rotation vector
+        vel = np.empty(3)
+        mujoco.mju_subQuat(vel, self.end_quat, self.start_quat)
+        mujoco.mju_copy(quat, self.start_quat)
+        mujoco.mju_quatIntegrate(quat, vel, s)
+        rot = np.empty(9)
+        mujoco.mju_quat2Mat(rot, quat)
+        return self.start_pos + s * (self.end_pos - self.start_pos), rot.reshape(3, 3)
+
+    def done(self, t: float) -> bool:
+        return t >= self.start_time + self.duration
+
+
+def _quat(rot: np.ndarray) -> np.ndarray:
+    q = np.empty(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(rot).ravel())
+    return q
+
+
+class ArmController:
+    """Drives one arm: Cartesian moves of its grip site and the gripper opening.
+
+    Args:
+        model, data: the world; ``data.ctrl`` of the arm is written by :meth:`update`.
+        arm: the arm's indices.
+    """
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, arm: ArmIndex):
+        self.model, self.data, self.arm = model, data, arm
+        self.scratch = mujoco.MjData(model)
+        self.q = data.qpos[arm.qpos].copy()
+        self._move: Move | None = None
+        self._hold_pos, self._hold_rot = self.commanded_pose()
+        self.residual = 0.0
+
+    def commanded_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Grip-site position and rotation of the commanded posture."""
+        ik.forward(self.model, self.scratch, self.arm, self.q)
+        return self.scratch.site_xpos[self.arm.site].copy(), self.scratch.site_xmat[self.arm.site].reshape(3, 3).copy()
+
+    def site_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Measured grip-site position and rotation."""
+        return self.data.site_xpos[self.arm.site].copy(), self.data.site_xmat[self.arm.site].reshape(3, 3).copy()
+
+    def move_to(self, pos: np.ndarray, rot: np.ndarray, speed: float = SPEED) -> float:
+        """Start a straight move from the current reference to ``pos``/``rot``; returns its duration (s)."""
+        t = self.data.time
+        p0, r0 = self._move.at(t) if self._move else (self._hold_pos, self._hold_rot)
+        q0, q1 = _quat(r0), _quat(rot)
+        vel = np.empty(3)
+        mujoco.mju_subQuat(vel, q1, q0)
+        duration = max(np.linalg.norm(pos - p0) / speed, np.linalg.norm(vel) / TURN_RATE, 0.2)
+        self._move = Move(t, duration, p0.copy(), np.asarray(pos, float).copy(), q0, q1)
+        return duration
+
+    def stop(self) -> None:
+        """Hold the current reference pose."""
+        if self._move is not None:
+            self._hold_pos, self._hold_rot = self._move.at(self.data.time)
+            self._move = None
+
+    def move_done(self) -> bool:
+        """Whether the last move's reference reached its end."""
+        return self._move is None or self._move.done(self.data.time)
+
+    def tracking_error(self) -> float:
+        """Distance (m) between the measured grip site and the end of the current move (or the held pose)."""
+        target = self._move.end_pos if self._move else self._hold_pos
+        return float(np.linalg.norm(self.data.site_xpos[self.arm.site] - target))
+
+    def set_opening(self, width: float) -> None:
+        """Command the distance between the finger pads (m); 0 squeezes whatever lies between them."""
+        self.data.ctrl[self.arm.fingers] = np.clip(width, 0.0, MAX_OPENING) / 2
+
+    def opening(self) -> float:
+        """Measured distance between the finger pads (m)."""
+        return float(self.data.qpos[self.arm.finger_qpos].sum())
+
+    def update(self) -> None:
+        """One control tick: IK towards the reference pose, then command the joint servos."""
+        pos, rot = self._move.at(self.data.time) if self._move else (self._hold_pos, self._hold_rot)
+        self.q, err = ik.step_towards(self.model, self.scratch, self.arm, self.q, pos, rot, iterations=2)
+        self.residual = float(np.linalg.norm(err[:3]))
+        self.data.ctrl[self.arm.actuators] = self.q

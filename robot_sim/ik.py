@@ -1,0 +1,91 @@
+"""Differential inverse kinematics: damped least squares on ``mj_jacSite``.
+
+Kinematics run on a scratch ``MjData`` so that planning never disturbs the simulation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from robot_sim.arm import ArmIndex
+
+#: Damping of the least-squares solve: keeps steps bounded near singularities.
+DAMPING = 0.05
+#: Largest joint change of one iteration (rad).
+MAX_STEP = 0.15
+#: Pull towards the rest posture in the null space of the task (per iteration).
+POSTURE_GAIN = 0.05
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """The outcome of :func:`solve`: joint angles and how far the site stays from the target."""
+
+    q: np.ndarray
+    position_error: float
+    rotation_error: float
+
+    def converged(self, position_tol: float = 0.005, rotation_tol: float = 0.05) -> bool:
+        return self.position_error <= position_tol and self.rotation_error <= rotation_tol
+
+
+def forward(model: mujoco.MjModel, scratch: mujoco.MjData, arm: ArmIndex, q: np.ndarray) -> None:
+    """Put the arm at ``q`` in ``scratch`` and compute positions and the quantities Jacobians need."""
+    scratch.qpos[arm.qpos] = q
+    mujoco.mj_kinematics(model, scratch)
+    mujoco.mj_comPos(model, scratch)
+
+
+def pose_error(data: mujoco.MjData, site: int, pos: np.ndarray, rot: np.ndarray) -> np.ndarray:
+    """The 6-vector (position, rotation vector in the world frame) that moves the site onto the target."""
+    err = np.empty(6)
+    err[:3] = pos - data.site_xpos[site]
+    r = rot @ data.site_xmat[site].reshape(3, 3).T
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, r.ravel())
+    mujoco.mju_quat2Vel(err[3:], quat, 1.0)
+    return err
+
+
+def dls_step(model: mujoco.MjModel, data: mujoco.MjData, arm: ArmIndex, err: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """One damped-least-squares joint step towards ``err``, with a null-space pull to the rest posture."""
+    jac = np.zeros((6, model.nv))
+    mujoco.mj_jacSite(model, data, jac[:3], jac[3:], arm.site)
+    j = jac[:, arm.dofs]
+    jjt = j @ j.T + DAMPING**2 * np.eye(6)
+    pinv = j.T @ np.linalg.solve(jjt, np.eye(6))
+    dq = pinv @ err + (np.eye(len(q)) - pinv @ j) @ (POSTURE_GAIN * (arm.rest - q))
+    scale = np.max(np.abs(dq)) / MAX_STEP
+    return dq / scale if scale > 1 else dq
+
+
+def step_towards(
+    model: mujoco.MjModel, scratch: mujoco.MjData, arm: ArmIndex, q: np.ndarray, pos: np.ndarray, rot: np.ndarray, iterations: int = 1
+) -> tuple[np.ndarray, np.ndarray]:
+    """``iterations`` IK steps from ``q``; returns the new angles (within joint limits) and the remaining error."""
+    q = q.copy()
+    for _ in range(iterations):
+        forward(model, scratch, arm, q)
+        err = pose_error(scratch, arm.site, pos, rot)
+        q = np.clip(q + dls_step(model, scratch, arm, err, q), arm.lower, arm.upper)
+    forward(model, scratch, arm, q)
+    return q, pose_error(scratch, arm.site, pos, rot)
+
+
+def solve(
+    model: mujoco.MjModel, scratch: mujoco.MjData, arm: ArmIndex, q0: np.ndarray, pos: np.ndarray, rot: np.ndarray, iterations: int = 150
+) -> IKResult:
+    """Joint angles that put the arm's grip site at ``pos`` with orientation ``rot``, starting from ``q0``.
+
+    Stops early once within 0.5 mm and 0.005 rad.
+    """
+    q = q0.copy()
+    err = np.full(6, np.inf)
+    for _ in range(iterations):
+        q, err = step_towards(model, scratch, arm, q, pos, rot)
+        if np.linalg.norm(err[:3]) < 5e-4 and np.linalg.norm(err[3:]) < 5e-3:
+            break
+    return IKResult(q=q, position_error=float(np.linalg.norm(err[:3])), rotation_error=float(np.linalg.norm(err[3:])))

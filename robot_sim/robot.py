@@ -1,0 +1,122 @@
+"""The robot in its world: arm controllers, head camera, touch, and the control clock."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from robot_sim.arm import SIDES
+from robot_sim.control import ArmController
+from robot_sim.perception import HeadCamera, Observation
+from robot_sim.world import World
+
+#: Control ticks per second: IK and skill decisions run at this rate, physics at 1 / timestep.
+CONTROL_RATE = 100.0
+#: A contact normal within 45 degrees of vertical means one body lies on the other.
+ON_TOP_COS = 0.7
+
+
+class Robot:
+    """What skills may use: the arms, the head camera, touch (contacts) and the box fixture.
+
+    Args:
+        world: the simulation; the robot reads ground truth only through the camera and contacts.
+        control_rate: control ticks per simulated second.
+        camera: the perception to use (default: the head camera with its default threshold).
+
+    Attributes:
+        arms: an :class:`ArmController` per side.
+        held: hand -> the object it holds (set by lift, cleared by drop or a slip).
+        grasp_depth: hand -> how far (m) the grip site sits above the bottom of the held object.
+        dropped: objects released into the box, in order.
+    """
+
+    def __init__(self, world: World, control_rate: float = CONTROL_RATE, camera: HeadCamera | None = None):
+        self.world = world
+        self.model, self.data = world.model, world.data
+        self.arms = {side: ArmController(self.model, self.data, world.arms[side]) for side in SIDES}
+        self.camera = camera or HeadCamera(self.model)
+        self.steps_per_tick = max(1, round(1.0 / (control_rate * self.model.opt.timestep)))
+        self.held: dict[str, str] = {}
+        self.grasp_depth: dict[str, float] = {}
+        self.dropped: list[str] = []
+        self._robot_bodies = frozenset().union(*(a.bodies for a in world.arms.values()))
+        self._shoulders = {s: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, s[0] + "_shoulder") for s in SIDES}
+
+    @property
+    def time(self) -> float:
+        return self.world.time
+
+    @property
+    def tick_period(self) -> float:
+        """Simulated seconds per control tick."""
+        return self.steps_per_tick * self.model.opt.timestep
+
+    def tick(self) -> None:
+        """One control tick: every arm's IK and servo targets, then the physics steps of one tick."""
+        for arm in self.arms.values():
+            arm.update()
+        self.world.step(self.steps_per_tick)
+
+    def look(self, name: str) -> Observation:
+        """What the head camera sees of ``name``; an object that does not exist is simply not seen."""
+        try:
+            return self.camera.observe(self.data, name)
+        except KeyError:
+            return Observation(name, 0.0, False)
+
+    def _geom(self, name: str) -> int:
+        return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, name)
+
+    def _contacts(self, geom: int) -> list[tuple[int, np.ndarray]]:
+        """(other geom, normal pointing from ``geom`` to it) for every contact of ``geom``."""
+        out = []
+        n = self.data.ncon
+        if n == 0:
+            return out
+        pairs = self.data.contact.geom[:n]
+        normals = self.data.contact.frame[:n, :3]
+        for (g1, g2), normal in zip(pairs, normals):
+            if g1 == geom:
+                out.append((int(g2), normal))
+            elif g2 == geom:
+                out.append((int(g1), -normal))
+        return out
+
+    def pads_touching(self, hand: str, name: str) -> tuple[bool, bool]:
+        """Whether each finger pad of ``hand`` touches object ``name``."""
+        others = {g for g, _ in self._contacts(self._geom(name))}
+        pads = self.world.arms[hand].pads
+        return pads[0] in others, pads[1] in others
+
+    def holding(self, hand: str, name: str) -> bool:
+        """A friction grasp counts only while both pads touch the object."""
+        return all(self.pads_touching(hand, name))
+
+    def on_top_of(self, name: str) -> list[str]:
+        """Free objects lying on ``name`` (a contact whose normal points up from it), by name."""
+        above = []
+        for g, normal in self._contacts(self._geom(name)):
+            body = int(self.model.geom_bodyid[g])
+            if body in self._robot_bodies or normal[2] < ON_TOP_COS:
+                continue
+            if self.model.body_jntnum[body] and self.model.jnt_type[self.model.body_jntadr[body]] == mujoco.mjtJoint.mjJNT_FREE:
+                above.append(self.model.body(body).name)
+        return sorted(set(above))
+
+    def supported(self, name: str) -> bool:
+        """Whether ``name`` touches anything but the robot (it still rests on something)."""
+        return any(int(self.model.geom_bodyid[g]) not in self._robot_bodies for g, _ in self._contacts(self._geom(name)))
+
+    def free_hands(self) -> list[str]:
+        return [s for s in SIDES if s not in self.held]
+
+    def closest_hands(self, position: np.ndarray) -> list[str]:
+        """Free hands ordered by the reach from the shoulder to ``position`` and on to the box."""
+        box = np.array([*self.world.scene.box.centre, self.world.scene.table.height])
+
+        def cost(side: str) -> float:
+            shoulder = self.data.xpos[self._shoulders[side]]
+            return float(np.linalg.norm(position[:2] - shoulder[:2]) + np.linalg.norm(box[:2] - shoulder[:2]))
+
+        return sorted(self.free_hands(), key=cost)

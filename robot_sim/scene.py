@@ -1,0 +1,387 @@
+"""Scene descriptions: the table, an open box, the objects on the table and the robot's start.
+
+A scene is data (JSON) so that users can write their own. Every error names the file and the item::
+
+    {
+      "table": {"centre": [0.55, 0.0], "size": [0.8, 1.3], "height": 0.75},
+      "box": {"centre": [0.36, -0.42], "inner_size": [0.36, 0.22], "height": 0.12},
+      "robot": {"base": [0.0, 0.0]},
+      "objects": [
+        {"name": "rusk", "size": [0.11, 0.15, 0.05], "mass": 0.25, "colour": "#c8a060", "pose": [0.45, 0.0, 0]},
+        {"name": "soy_milk", "size": [0.08, 0.14, 0.08], "mass": 0.3, "colour": "#f0f0e8", "on": "rusk"}
+      ]
+    }
+
+Sizes are full extents in metres along the object's own x, y, z; ``pose`` is ``[x, y]`` or ``[x, y, yaw_deg]`` on
+the table; ``"on": other`` stacks the object on another one, centred unless ``offset: [dx, dy]`` (in the
+support's frame, with an optional yaw in degrees) says otherwise. Objects are boxes; the robot grasps them across their y extent from above.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import random
+from dataclasses import dataclass
+from typing import Any
+
+#: Overlaps smaller than this (metres) are contact, not interpenetration.
+OVERLAP_TOLERANCE = 1e-3
+#: Names the world uses for its own bodies.
+RESERVED_NAMES = frozenset({"world", "table", "box", "floor"})
+
+
+class SceneError(ValueError):
+    """An impossible or malformed scene; the message names the file and the item."""
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """A box-shaped object of the scene.
+
+    Attributes:
+        name: unique, used in action names (``lift soy_milk``).
+        size: full extents (x, y, z) in metres, in the object's frame.
+        mass: kilograms.
+        colour: RGBA in 0..1.
+        pose: ``(x, y, yaw_deg)`` on the table, or None when the object lies ``on`` another.
+        on: the name of the object it lies on, or None.
+        offset: ``(dx, dy, yaw_deg)`` from the support's centre, in the support's frame (only with ``on``).
+    """
+
+    name: str
+    size: tuple[float, float, float]
+    mass: float
+    colour: tuple[float, float, float, float]
+    pose: tuple[float, float, float] | None = None
+    on: str | None = None
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Table:
+    """The table: a slab whose top is at ``height``, centred at ``centre`` (x, y) with ``size`` (x, y)."""
+
+    centre: tuple[float, float] = (0.55, 0.0)
+    size: tuple[float, float] = (0.8, 1.3)
+    height: float = 0.75
+
+
+@dataclass(frozen=True)
+class Box:
+    """The open box on the table that objects are dropped into (a fixture: its pose is known to the robot)."""
+
+    centre: tuple[float, float] = (0.36, -0.42)
+    inner_size: tuple[float, float] = (0.36, 0.22)
+    height: float = 0.12
+    wall: float = 0.01
+
+    @property
+    def outer_size(self) -> tuple[float, float]:
+        return (self.inner_size[0] + 2 * self.wall, self.inner_size[1] + 2 * self.wall)
+
+
+@dataclass(frozen=True)
+class RobotStart:
+    """Where the robot stands and how it holds its arms at the start.
+
+    Attributes:
+        base: (x, y) of the torso; the table and objects are in world coordinates.
+        right: 7 joint angles (rad) of the right arm, or None for the ready posture.
+        left: the same for the left arm.
+    """
+
+    base: tuple[float, float] = (0.0, 0.0)
+    right: tuple[float, ...] | None = None
+    left: tuple[float, ...] | None = None
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Where an object starts: centre position (x, y, z) and yaw (rad)."""
+
+    position: tuple[float, float, float]
+    yaw: float
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A whole scene; ``placements()`` resolves the stacks into positions."""
+
+    objects: tuple[SceneObject, ...]
+    table: Table = Table()
+    box: Box = Box()
+    robot: RobotStart = RobotStart()
+    source: str = "<scene>"
+
+    def object(self, name: str) -> SceneObject:
+        """The object called ``name``.
+
+        Raises:
+            KeyError: when there is none.
+        """
+        for o in self.objects:
+            if o.name == name:
+                return o
+        raise KeyError(f"{self.source}: no object {name!r} (have {', '.join(self.names)})")
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(o.name for o in self.objects)
+
+    def placements(self) -> dict[str, Placement]:
+        """Start position and yaw of every object, supports resolved first."""
+        out: dict[str, Placement] = {}
+
+        def place(o: SceneObject) -> Placement:
+            if o.name in out:
+                return out[o.name]
+            if o.on is None:
+                assert o.pose is not None
+                x, y, yaw_deg = o.pose
+                p = Placement((x, y, self.table.height + o.size[2] / 2), math.radians(yaw_deg))
+            else:
+                support = self.object(o.on)
+                sp = place(support)
+                c, s = math.cos(sp.yaw), math.sin(sp.yaw)
+                dx, dy, yaw_deg = o.offset
+                top = sp.position[2] + support.size[2] / 2
+                p = Placement(
+                    (sp.position[0] + c * dx - s * dy, sp.position[1] + s * dx + c * dy, top + o.size[2] / 2),
+                    sp.yaw + math.radians(yaw_deg),
+                )
+            out[o.name] = p
+            return p
+
+        for o in self.objects:
+            place(o)
+        return out
+
+    def jittered(self, rng: random.Random, amount: float = 0.01) -> "Scene":
+        """A copy with every object moved by up to ``amount`` metres in x and y (stacked ones on their support).
+
+        Raises:
+            SceneError: when the moved objects would overlap.
+        """
+        moved = []
+        for o in self.objects:
+            dx, dy = rng.uniform(-amount, amount), rng.uniform(-amount, amount)
+            if o.on is None:
+                assert o.pose is not None
+                moved.append(dataclasses.replace(o, pose=(o.pose[0] + dx, o.pose[1] + dy, o.pose[2])))
+            else:
+                moved.append(dataclasses.replace(o, offset=(o.offset[0] + dx, o.offset[1] + dy, o.offset[2])))
+        scene = dataclasses.replace(self, objects=tuple(moved), source=f"{self.source} (jittered)")
+        validate(scene)
+        return scene
+
+
+def load_scene(path: str | os.PathLike) -> Scene:
+    """Read and check a scene JSON file.
+
+    Raises:
+        SceneError: for unreadable JSON, missing or wrong fields, an unknown ``on`` target, overlapping objects.
+    """
+    source = os.fspath(path)
+    try:
+        with open(source, encoding="utf-8") as f:
+            doc = json.load(f)
+    except OSError as e:
+        raise SceneError(f"{source}: cannot read scene: {e.strerror or e}") from None
+    except json.JSONDecodeError as e:
+        raise SceneError(f"{source}: not JSON: {e.msg} at line {e.lineno} column {e.colno}") from None
+    return scene_from_dict(doc, source)
+
+
+def scene_from_dict(doc: Any, source: str = "<scene>") -> Scene:
+    """Build and check a Scene from a parsed JSON document; ``source`` names it in errors.
+
+    Raises:
+        SceneError: as :func:`load_scene`.
+    """
+    if not isinstance(doc, dict):
+        raise SceneError(f"{source}: a scene is a JSON object with 'objects'")
+    unknown = set(doc) - {"objects", "table", "box", "robot", "description"}
+    if unknown:
+        raise SceneError(f"{source}: unknown key(s) {', '.join(sorted(unknown))}")
+    raw = doc.get("objects")
+    if not isinstance(raw, list) or not raw:
+        raise SceneError(f"{source}: 'objects' must be a non-empty list")
+    objects = tuple(_object(o, f"{source}: objects[{i}]") for i, o in enumerate(raw))
+    table = _table(doc.get("table", {}), f"{source}: table")
+    box = _box(doc.get("box", {}), f"{source}: box")
+    robot = _robot(doc.get("robot", {}), f"{source}: robot")
+    scene = Scene(objects=objects, table=table, box=box, robot=robot, source=source)
+    validate(scene)
+    return scene
+
+
+def validate(scene: Scene) -> None:
+    """Check that the scene can exist: unique names, known supports, no cycles, on the table, no overlaps.
+
+    Raises:
+        SceneError: naming the first problem found.
+    """
+    src = scene.source
+    seen: set[str] = set()
+    for o in scene.objects:
+        if o.name in seen:
+            raise SceneError(f"{src}: object {o.name!r} appears twice")
+        seen.add(o.name)
+    for o in scene.objects:
+        if o.on is not None and o.on not in seen:
+            raise SceneError(f"{src}: object {o.name!r}: unknown 'on' target {o.on!r} (have {', '.join(sorted(seen))})")
+        chain, cur = [o.name], o
+        while cur.on is not None:
+            if cur.on in chain:
+                raise SceneError(f"{src}: object {o.name!r}: objects lie on each other in a cycle ({' -> '.join(chain + [cur.on])})")
+            chain.append(cur.on)
+            cur = scene.object(cur.on)
+    placed = scene.placements()
+    t = scene.table
+    for o in scene.objects:
+        if o.on is not None:
+            dx, dy, _ = o.offset
+            sup = scene.object(o.on)
+            if abs(dx) > sup.size[0] / 2 or abs(dy) > sup.size[1] / 2:
+                raise SceneError(f"{src}: object {o.name!r}: its centre is not over {o.on!r} (offset {list(o.offset)})")
+            continue
+        x, y, _ = placed[o.name].position
+        if abs(x - t.centre[0]) > t.size[0] / 2 or abs(y - t.centre[1]) > t.size[1] / 2:
+            raise SceneError(f"{src}: object {o.name!r}: pose ({x:.3f}, {y:.3f}) is off the table")
+    b = scene.box
+    if any(abs(b.centre[i] - t.centre[i]) + b.outer_size[i] / 2 > t.size[i] / 2 for i in range(2)):
+        raise SceneError(f"{src}: box: it does not stand on the table")
+    box_rect = (b.centre, (b.outer_size[0], b.outer_size[1]), 0.0)
+    rects = {o.name: ((placed[o.name].position[0], placed[o.name].position[1]), o.size[:2], placed[o.name].yaw) for o in scene.objects}
+    for o in scene.objects:
+        if _rects_overlap(rects[o.name], box_rect):
+            raise SceneError(f"{src}: object {o.name!r} overlaps the box")
+    for i, a in enumerate(scene.objects):
+        za = placed[a.name].position[2]
+        for b_ in scene.objects[i + 1 :]:
+            zb = placed[b_.name].position[2]
+            if abs(za - zb) + OVERLAP_TOLERANCE >= (a.size[2] + b_.size[2]) / 2:
+                continue  # one lies above the other
+            if _rects_overlap(rects[a.name], rects[b_.name]):
+                raise SceneError(f"{src}: objects {a.name!r} and {b_.name!r} overlap")
+
+
+def _rects_overlap(a, b) -> bool:
+    """Separating-axis test of two rotated rectangles ``((cx, cy), (sx, sy), yaw)`` beyond the tolerance."""
+    (ca, sa, ya), (cb, sb, yb) = a, b
+    axes = [(math.cos(ya), math.sin(ya)), (-math.sin(ya), math.cos(ya)), (math.cos(yb), math.sin(yb)), (-math.sin(yb), math.cos(yb))]
+    d = (cb[0] - ca[0], cb[1] - ca[1])
+
+    def radius(size, yaw, ax):
+        ux, uy = math.cos(yaw), math.sin(yaw)
+        return size[0] / 2 * abs(ux * ax[0] + uy * ax[1]) + size[1] / 2 * abs(-uy * ax[0] + ux * ax[1])
+
+    for ax in axes:
+        if abs(d[0] * ax[0] + d[1] * ax[1]) + OVERLAP_TOLERANCE >= radius(sa, ya, ax) + radius(sb, yb, ax):
+            return False
+    return True
+
+
+def _numbers(value: Any, n: int | tuple[int, ...], where: str, positive: bool = False) -> tuple[float, ...]:
+    counts = (n,) if isinstance(n, int) else n
+    if (
+        not isinstance(value, list)
+        or len(value) not in counts
+        or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
+    ):
+        raise SceneError(f"{where} must be a list of {' or '.join(map(str, counts))} numbers, got {value!r}")
+    if positive and any(v <= 0 for v in value):
+        raise SceneError(f"{where} must be positive, got {value!r}")
+    return tuple(float(v) for v in value)
+
+
+def _number(value: Any, where: str) -> float:
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value) or value <= 0:
+        raise SceneError(f"{where} must be a positive number, got {value!r}")
+    return float(value)
+
+
+def _colour(value: Any, where: str) -> tuple[float, float, float, float]:
+    if isinstance(value, str):
+        h = value.lstrip("#")
+        if len(h) != 6 or any(c not in "0123456789abcdefABCDEF" for c in h):
+            raise SceneError(f"{where} must be '#rrggbb' or [r, g, b(, a)] in 0..1, got {value!r}")
+        return (int(h[0:2], 16) / 255, int(h[2:4], 16) / 255, int(h[4:6], 16) / 255, 1.0)
+    rgba = _numbers(value, (3, 4), where)
+    if any(not 0 <= c <= 1 for c in rgba):
+        raise SceneError(f"{where} must be in 0..1, got {value!r}")
+    return (*rgba, 1.0) if len(rgba) == 3 else rgba  # type: ignore[return-value]
+
+
+def _object(d: Any, where: str) -> SceneObject:
+    if not isinstance(d, dict):
+        raise SceneError(f"{where}: an object is a JSON object, got {d!r}")
+    name = d.get("name")
+    if not isinstance(name, str) or not name or not all(c.isalnum() or c == "_" for c in name):
+        raise SceneError(f"{where}: 'name' must be a word of letters, digits and '_', got {name!r}")
+    if name in RESERVED_NAMES:
+        raise SceneError(f"{where}: the name {name!r} is reserved")
+    where = f"{where} {name!r}"
+    unknown = set(d) - {"name", "size", "mass", "colour", "color", "pose", "on", "offset"}
+    if unknown:
+        raise SceneError(f"{where}: unknown key(s) {', '.join(sorted(unknown))}")
+    for key in ("size", "mass"):
+        if key not in d:
+            raise SceneError(f"{where}: '{key}' is missing")
+    size = _numbers(d["size"], 3, f"{where}: 'size'", positive=True)
+    mass = _number(d["mass"], f"{where}: 'mass'")
+    colour = _colour(d.get("colour", d.get("color", [0.6, 0.6, 0.6])), f"{where}: 'colour'")
+    on = d.get("on")
+    if on is not None and not isinstance(on, str):
+        raise SceneError(f"{where}: 'on' must be an object's name, got {on!r}")
+    if on == name:
+        raise SceneError(f"{where}: it cannot lie on itself")
+    pose = None
+    if "pose" in d:
+        if on is not None:
+            raise SceneError(f"{where}: give either 'pose' or 'on' (use 'offset' to shift it on its support)")
+        p = _numbers(d["pose"], (2, 3), f"{where}: 'pose'")
+        pose = (p[0], p[1], p[2] if len(p) == 3 else 0.0)
+    elif on is None:
+        raise SceneError(f"{where}: give 'pose' [x, y(, yaw_deg)] or 'on': another object")
+    if "offset" in d and on is None:
+        raise SceneError(f"{where}: 'offset' needs 'on'")
+    o = _numbers(d.get("offset", [0, 0]), (2, 3), f"{where}: 'offset'")
+    offset = (o[0], o[1], o[2] if len(o) == 3 else 0.0)
+    return SceneObject(name=name, size=size, mass=mass, colour=colour, pose=pose, on=on, offset=offset)  # type: ignore[arg-type]
+
+
+def _table(d: Any, where: str) -> Table:
+    if not isinstance(d, dict) or set(d) - {"centre", "size", "height"}:
+        raise SceneError(f"{where}: expected an object with 'centre', 'size', 'height'")
+    t = Table()
+    return Table(
+        centre=_numbers(d.get("centre", list(t.centre)), 2, f"{where}: 'centre'"),  # type: ignore[arg-type]
+        size=_numbers(d.get("size", list(t.size)), 2, f"{where}: 'size'", positive=True),  # type: ignore[arg-type]
+        height=_number(d.get("height", t.height), f"{where}: 'height'"),
+    )
+
+
+def _box(d: Any, where: str) -> Box:
+    if not isinstance(d, dict) or set(d) - {"centre", "inner_size", "height", "wall"}:
+        raise SceneError(f"{where}: expected an object with 'centre', 'inner_size', 'height', 'wall'")
+    b = Box()
+    return Box(
+        centre=_numbers(d.get("centre", list(b.centre)), 2, f"{where}: 'centre'"),  # type: ignore[arg-type]
+        inner_size=_numbers(d.get("inner_size", list(b.inner_size)), 2, f"{where}: 'inner_size'", positive=True),  # type: ignore[arg-type]
+        height=_number(d.get("height", b.height), f"{where}: 'height'"),
+        wall=_number(d.get("wall", b.wall), f"{where}: 'wall'"),
+    )
+
+
+def _robot(d: Any, where: str) -> RobotStart:
+    if not isinstance(d, dict) or set(d) - {"base", "right", "left"}:
+        raise SceneError(f"{where}: expected an object with 'base', 'right', 'left'")
+    return RobotStart(
+        base=_numbers(d.get("base", [0, 0]), 2, f"{where}: 'base'"),  # type: ignore[arg-type]
+        right=_numbers(d["right"], 7, f"{where}: 'right'") if "right" in d else None,
+        left=_numbers(d["left"], 7, f"{where}: 'left'") if "left" in d else None,
+    )

@@ -1,0 +1,357 @@
+"""Skills as non-blocking state machines: ``locate``, ``lift`` and ``drop`` into the box.
+
+The caller owns the clock: it calls :meth:`Skill.step` once per control tick (the skill decides and sets the
+arm's targets) and then :meth:`robot_sim.robot.Robot.tick` (IK, servos, physics). A skill ends in SUCCESS or in
+FAILURE with a reason, one of :data:`NOT_VISIBLE`, ``blocked: <object> on top``, :data:`UNREACHABLE`,
+:data:`SLIPPED`, :data:`TIMEOUT` (and :data:`NOT_HELD`, :data:`NO_FREE_HAND`, :data:`MISSED_BOX`,
+:data:`CANCELLED` for misuse, a full house, a bad throw and a halt).
+
+A skill knows an object's pose only from what the head camera sees (:meth:`Robot.look`); it learns what it
+holds and what lies on top from contacts.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+
+import numpy as np
+
+from robot_sim import ik
+from robot_sim.arm import MAX_OPENING
+from robot_sim.control import top_down
+from robot_sim.perception import Observation
+from robot_sim.robot import Robot
+
+NOT_VISIBLE = "not visible"
+UNREACHABLE = "unreachable"
+SLIPPED = "slipped"
+TIMEOUT = "timeout"
+NOT_HELD = "not held"
+NO_FREE_HAND = "no free hand"
+MISSED_BOX = "missed the box"
+CANCELLED = "cancelled"
+
+#: Finger-pad tips reach this far (m) below the grip site.
+PAD_TIP_BELOW_SITE = 0.02
+#: Clearance (m) between the pad tips and the object's support when grasping.
+TIP_CLEARANCE = 0.006
+#: Opening (m) beyond the object's width while approaching.
+OPEN_MARGIN = 0.05
+APPROACH_HEIGHT = 0.10
+LIFT_HEIGHT = 0.15
+#: The held object's bottom clears the box rim by this much (m) before release.
+RIM_CLEARANCE = 0.03
+#: Sideways spacing (m) of the drop spots in the box.
+DROP_SPACING = 0.12
+#: Within this distance (m) of the end of a move the arm counts as arrived.
+ARRIVED = 0.008
+CLOSE_MIN_TIME, CLOSE_MAX_TIME = 0.3, 0.8
+RELEASE_TIME = 0.4
+#: The whole skill fails with ``timeout`` after this many simulated seconds.
+LIFT_TIMEOUT = 10.0
+DROP_TIMEOUT = 10.0
+
+
+class Status(enum.Enum):
+    RUNNING = "running"
+    SUCCESS = "success"
+    FAILURE = "failure"
+
+
+def blocked(other: str) -> str:
+    """The failure reason of lifting an object with ``other`` lying on it."""
+    return f"blocked: {other} on top"
+
+
+class Skill:
+    """A state machine stepped by the caller, ending in SUCCESS or FAILURE with a reason.
+
+    Attributes:
+        status: RUNNING until the skill ends.
+        reason: why it failed ('' otherwise).
+        phase: what it does now (for feedback).
+        hand: the arm it uses, once chosen.
+        started: simulated time of the first step.
+    """
+
+    timeout = 10.0
+
+    def __init__(self, robot: Robot, name: str, hand: str | None = None):
+        self.robot, self.object, self.hand = robot, name, hand
+        self.status = Status.RUNNING
+        self.reason = ""
+        self.phase = "start"
+        self.started: float | None = None
+        self._phase_start = 0.0
+
+    @property
+    def feedback(self) -> str:
+        """One line on what the skill does or why it failed."""
+        if self.status is Status.FAILURE:
+            return f"{self.object} {self.reason}"
+        if self.status is Status.SUCCESS:
+            return f"{self.object} done"
+        return f"{self.object}: {self.phase}"
+
+    def step(self) -> Status:
+        """Decide and set targets for this control tick; never advances the simulation."""
+        if self.status is not Status.RUNNING:
+            return self.status
+        now = self.robot.time
+        if self.started is None:
+            self.started = self._phase_start = now
+        elif now - self.started > self.timeout:
+            return self._fail(TIMEOUT)
+        self._step(now)
+        return self.status
+
+    def cancel(self) -> None:
+        """Stop where the arm is (a halted skill ends in FAILURE ``cancelled``)."""
+        if self.status is Status.RUNNING:
+            if self.hand is not None:
+                self.robot.arms[self.hand].stop()
+            self._fail(CANCELLED)
+
+    def _step(self, now: float) -> None:
+        raise NotImplementedError
+
+    def _enter(self, phase: str) -> None:
+        self.phase = phase
+        self._phase_start = self.robot.time
+
+    def _in_phase(self) -> float:
+        return self.robot.time - self._phase_start
+
+    def _fail(self, reason: str) -> Status:
+        self.status, self.reason = Status.FAILURE, reason
+        return self.status
+
+    def _succeed(self) -> Status:
+        self.status = Status.SUCCESS
+        return self.status
+
+    def _arrived(self) -> bool:
+        arm = self.robot.arms[self.hand]
+        return arm.move_done() and arm.tracking_error() < ARRIVED
+
+    def _reachable(self, *poses: tuple[np.ndarray, np.ndarray]) -> bool:
+        """Whether IK reaches every pose in turn from the arm's commanded posture."""
+        arm = self.robot.arms[self.hand]
+        q = arm.q
+        for pos, rot in poses:
+            result = ik.solve(self.robot.model, arm.scratch, arm.arm, q, pos, rot)
+            if not result.converged():
+                return False
+            q = result.q
+        return True
+
+
+class Locate(Skill):
+    """Look for an object with the head camera; on SUCCESS ``observation`` holds its pose."""
+
+    timeout = 1.0
+
+    def __init__(self, robot: Robot, name: str):
+        super().__init__(robot, name)
+        self.observation: Observation | None = None
+
+    def _step(self, now: float) -> None:
+        self.phase = "looking"
+        obs = self.robot.look(self.object)
+        if not obs.visible:
+            self._fail(NOT_VISIBLE)
+            return
+        self.observation = obs
+        self._succeed()
+
+
+def grasp_yaw(obs: Observation) -> tuple[float, float] | None:
+    """Direction the fingers close along and the width they close on: the object's y side if it fits, else x."""
+    assert obs.size is not None and obs.yaw is not None
+    for extra, width in ((0.0, obs.size[1]), (math.pi / 2, obs.size[0])):
+        if width + OPEN_MARGIN <= MAX_OPENING:
+            yaw = (obs.yaw + extra + math.pi / 2) % math.pi - math.pi / 2  # the gripper is symmetric
+            return yaw, float(width)
+    return None
+
+
+class Lift(Skill):
+    """Locate an object, check nothing lies on it, grasp it from above by friction and lift it.
+
+    Args:
+        robot: the robot.
+        name: the object.
+        hand: ``right`` or ``left``; None picks the free hand with the shorter reach.
+    """
+
+    timeout = LIFT_TIMEOUT
+
+    def _step(self, now: float) -> None:
+        getattr(self, "_" + self.phase)()
+
+    def _start(self) -> None:
+        obs = self.robot.look(self.object)
+        if not obs.visible:
+            self._fail(NOT_VISIBLE)
+            return
+        above = self.robot.on_top_of(self.object)
+        if above:
+            self._fail(blocked(above[0]))
+            return
+        if self.hand is None:
+            hands = self.robot.closest_hands(obs.position)
+        else:
+            hands = [] if self.hand in self.robot.held else [self.hand]
+        if not hands:
+            self._fail(NO_FREE_HAND)
+            return
+        grasp = grasp_yaw(obs)
+        if grasp is None:
+            self._fail(UNREACHABLE)
+            return
+        yaw, self.width = grasp
+        self.rot = top_down(yaw)
+        bottom = obs.position[2] - obs.size[2] / 2
+        site_z = max(obs.position[2], bottom + PAD_TIP_BELOW_SITE + TIP_CLEARANCE)
+        self.grasp = np.array([obs.position[0], obs.position[1], site_z])
+        self.depth = site_z - bottom
+        self.pregrasp = self.grasp + [0, 0, APPROACH_HEIGHT]
+        self.lifted = self.grasp + [0, 0, LIFT_HEIGHT]
+        for hand in hands:
+            self.hand = hand
+            if self._reachable((self.pregrasp, self.rot), (self.grasp, self.rot), (self.lifted, self.rot)):
+                break
+        else:
+            self._fail(UNREACHABLE)
+            return
+        arm = self.robot.arms[self.hand]
+        arm.set_opening(self.width + OPEN_MARGIN)
+        arm.move_to(self.pregrasp, self.rot)
+        self._enter("approach")
+
+    def _approach(self) -> None:
+        if self._arrived():
+            self.robot.arms[self.hand].move_to(self.grasp, self.rot, speed=0.15)
+            self._enter("descend")
+
+    def _descend(self) -> None:
+        if self._arrived():
+            self.robot.arms[self.hand].set_opening(0.0)
+            self._enter("close")
+
+    def _close(self) -> None:
+        t = self._in_phase()
+        if t < CLOSE_MIN_TIME:
+            return
+        if self.robot.holding(self.hand, self.object):
+            self.robot.arms[self.hand].move_to(self.lifted, self.rot, speed=0.2)
+            self._enter("raise")
+        elif t > CLOSE_MAX_TIME:
+            self.robot.arms[self.hand].set_opening(self.width + OPEN_MARGIN)
+            self._fail(SLIPPED)
+
+    def _raise(self) -> None:
+        if not self.robot.holding(self.hand, self.object):
+            self.robot.arms[self.hand].set_opening(self.width + OPEN_MARGIN)
+            self._fail(SLIPPED)
+        elif self.robot.arms[self.hand].move_done():
+            if self.robot.supported(self.object):
+                self._fail(SLIPPED)  # the fingers slid along it and it never left its support
+                return
+            self.robot.held[self.hand] = self.object
+            self.robot.grasp_depth[self.hand] = self.depth
+            self._succeed()
+
+
+class Drop(Skill):
+    """Carry a held object over the box, release it and retreat to the ready pose.
+
+    Args:
+        robot: the robot.
+        name: the object; it must be held (by ``hand`` when given).
+        hand: the holding hand, or None to use whichever holds ``name``.
+    """
+
+    timeout = DROP_TIMEOUT
+
+    def _step(self, now: float) -> None:
+        getattr(self, "_" + self.phase)()
+
+    def drop_spot(self) -> np.ndarray:
+        """Where the object's centre goes: the next spot along the box's longer inner side."""
+        box, table = self.robot.world.scene.box, self.robot.world.scene.table
+        long_axis = 0 if box.inner_size[0] >= box.inner_size[1] else 1
+        slots = max(1, int(box.inner_size[long_axis] // DROP_SPACING))
+        i = len(self.robot.dropped) % slots
+        spot = np.array([box.centre[0], box.centre[1], table.height + box.height])
+        spot[long_axis] += (i - (slots - 1) / 2) * DROP_SPACING
+        return spot
+
+    def _start(self) -> None:
+        holder = next((h for h, o in self.robot.held.items() if o == self.object), None)
+        if holder is None or (self.hand is not None and holder != self.hand):
+            self._fail(NOT_HELD)
+            return
+        self.hand = holder
+        arm = self.robot.arms[self.hand]
+        if not self.robot.holding(self.hand, self.object):
+            self._lost()
+            return
+        pos, self.rot = arm.commanded_pose()
+        spot = self.drop_spot()
+        release_z = spot[2] + RIM_CLEARANCE + self.robot.grasp_depth[self.hand]
+        self.over = np.array([spot[0], spot[1], max(release_z, pos[2])])
+        self.release = np.array([spot[0], spot[1], release_z])
+        if not self._reachable((self.over, self.rot), (self.release, self.rot)):
+            self._fail(UNREACHABLE)
+            return
+        arm.move_to(self.over, self.rot)
+        self._enter("carry")
+
+    def _lost(self) -> None:
+        self.robot.held.pop(self.hand, None)
+        self.robot.arms[self.hand].set_opening(MAX_OPENING)
+        self._fail(SLIPPED)
+
+    def _carry(self) -> None:
+        if not self.robot.holding(self.hand, self.object):
+            self._lost()
+        elif self._arrived():
+            self.robot.arms[self.hand].move_to(self.release, self.rot, speed=0.15)
+            self._enter("lower")
+
+    def _lower(self) -> None:
+        if not self.robot.holding(self.hand, self.object):
+            self._lost()
+        elif self._arrived():
+            self.robot.arms[self.hand].set_opening(MAX_OPENING)
+            self.robot.held.pop(self.hand)
+            self._enter("release")
+
+    def _release(self) -> None:
+        if self._in_phase() >= RELEASE_TIME:
+            self.robot.arms[self.hand].move_to(self.release + [0, 0, APPROACH_HEIGHT], self.rot)
+            self._enter("retreat")
+
+    def _retreat(self) -> None:
+        if not self.robot.arms[self.hand].move_done():
+            return
+        obs = self.robot.look(self.object)
+        box = self.robot.world.scene.box
+        if obs.visible and any(abs(obs.position[i] - box.centre[i]) > box.inner_size[i] / 2 for i in range(2)):
+            self._fail(MISSED_BOX)
+            return
+        self.robot.dropped.append(self.object)
+        arm = self.robot.arms[self.hand]
+        ik.forward(self.robot.model, arm.scratch, arm.arm, arm.arm.rest)
+        arm.move_to(arm.scratch.site_xpos[arm.arm.site].copy(), arm.scratch.site_xmat[arm.arm.site].reshape(3, 3).copy())
+        self._succeed()
+
+
+def run(robot: Robot, skill: Skill, max_time: float = 30.0) -> Status:
+    """Step ``skill`` and the robot until it ends (for scripts and tests; behaviour trees step it themselves)."""
+    end = robot.time + max_time
+    while skill.step() is Status.RUNNING and robot.time < end:
+        robot.tick()
+    return skill.status

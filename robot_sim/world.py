@@ -1,0 +1,139 @@
+"""The simulated world: the robot MJCF plus a table, an open box and the scene's objects, built with MjSpec."""
+
+from __future__ import annotations
+
+import pathlib
+
+import mujoco
+import numpy as np
+
+from robot_sim.arm import SIDES, ArmIndex, arm_index
+from robot_sim.scene import Scene
+
+ROBOT_XML = pathlib.Path(__file__).parent / "assets" / "robot.xml"
+#: Collision bits: robot hands have contype 2 / conaffinity 1, so they touch the world but not each other.
+WORLD_CONTYPE, WORLD_CONAFFINITY = 1, 3
+#: Objects slide a little less than the finger pads (1.5) grip.
+OBJECT_FRICTION = (1.0, 0.005, 0.0001)
+#: Finger travel (each, m) at the start: half open.
+START_FINGER = 0.05
+
+
+def _look_at(pos: np.ndarray, target: np.ndarray) -> list[float]:
+    """``xyaxes`` of a camera at ``pos`` looking at ``target`` with world z up."""
+    forward = (target - pos) / np.linalg.norm(target - pos)
+    x = np.cross(forward, [0.0, 0.0, 1.0])
+    x /= np.linalg.norm(x)
+    return [*x, *np.cross(x, forward)]
+
+
+def build_spec(scene: Scene) -> mujoco.MjSpec:
+    """The robot with the scene added: floor, table, box (static) and objects (free boxes), plus a view camera."""
+    spec = mujoco.MjSpec.from_file(str(ROBOT_XML))
+    spec.body("torso").pos = [scene.robot.base[0], scene.robot.base[1], 0.0]
+    world = spec.worldbody
+    box_geom = mujoco.mjtGeom.mjGEOM_BOX
+
+    def static(body, name, pos, half, rgba):
+        body.add_geom(name=name, type=box_geom, pos=pos, size=half, rgba=rgba, contype=WORLD_CONTYPE, conaffinity=WORLD_CONAFFINITY)
+
+    world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[3, 3, 0.1], rgba=[0.82, 0.84, 0.86, 1],
+                   contype=WORLD_CONTYPE, conaffinity=WORLD_CONAFFINITY)
+    t = scene.table
+    table = world.add_body(name="table", pos=[t.centre[0], t.centre[1], t.height])
+    static(table, "table_top", [0, 0, -0.02], [t.size[0] / 2, t.size[1] / 2, 0.02], [0.62, 0.48, 0.34, 1])
+    for sx in (-1, 1):
+        for sy in (-1, 1):
+            table.add_geom(type=box_geom, pos=[sx * (t.size[0] / 2 - 0.04), sy * (t.size[1] / 2 - 0.04), -t.height / 2],
+                           size=[0.025, 0.025, t.height / 2 - 0.02], rgba=[0.45, 0.35, 0.25, 1], contype=0, conaffinity=0)
+
+    b = scene.box
+    box = world.add_body(name="box", pos=[b.centre[0], b.centre[1], t.height])
+    (ix, iy), w, h = (s / 2 for s in b.inner_size), b.wall / 2, b.height / 2
+    brown = [0.55, 0.4, 0.25, 1]
+    static(box, "box_bottom", [0, 0, w], [ix + 2 * w, iy + 2 * w, w], brown)
+    static(box, "box_front", [-(ix + w), 0, h], [w, iy + 2 * w, h], brown)
+    static(box, "box_back", [ix + w, 0, h], [w, iy + 2 * w, h], brown)
+    static(box, "box_left", [0, iy + w, h], [ix, w, h], brown)
+    static(box, "box_right", [0, -(iy + w), h], [ix, w, h], brown)
+
+    for name, place in scene.placements().items():
+        o = scene.object(name)
+        body = world.add_body(name=name, pos=list(place.position), quat=[np.cos(place.yaw / 2), 0, 0, np.sin(place.yaw / 2)])
+        body.add_freejoint(name=name)
+        body.add_geom(name=name, type=box_geom, size=[s / 2 for s in o.size], mass=o.mass, rgba=list(o.colour),
+                      friction=list(OBJECT_FRICTION), contype=WORLD_CONTYPE, conaffinity=WORLD_CONAFFINITY)
+
+    view_pos = np.array([t.centre[0] + 1.1, t.centre[1] + 0.9, t.height + 0.85])
+    view_target = np.array([t.centre[0] - 0.1, t.centre[1] - 0.15, t.height + 0.05])
+    cam = world.add_camera(name="overview", pos=view_pos, fovy=50)
+    cam.alt.type = mujoco.mjtOrientation.mjORIENTATION_XYAXES
+    cam.alt.xyaxes = _look_at(view_pos, view_target)
+    return spec
+
+
+class World:
+    """A compiled scene with its simulation state.
+
+    Ground truth lives here (object positions, what lies in the box) for tests and reports; skills see the
+    world through :mod:`robot_sim.perception` and contacts only.
+
+    Attributes:
+        scene: the description it was built from.
+        model, data: the MuJoCo model and state.
+        arms: the indices of the ``right`` and ``left`` arm.
+    """
+
+    def __init__(self, scene: Scene, settle: float = 0.3):
+        """Build the model, put the arms in their start posture and let the objects settle for ``settle`` s."""
+        self.scene = scene
+        self.model = build_spec(scene).compile()
+        self.data = mujoco.MjData(self.model)
+        self.arms: dict[str, ArmIndex] = {side: arm_index(self.model, side) for side in SIDES}
+        for side, arm in self.arms.items():
+            start = getattr(scene.robot, side)
+            q = arm.rest if start is None else np.clip(np.array(start), arm.lower, arm.upper)
+            self.data.qpos[arm.qpos] = q
+            self.data.ctrl[arm.actuators] = q
+            self.data.qpos[arm.finger_qpos] = START_FINGER
+            self.data.ctrl[arm.fingers] = START_FINGER
+        mujoco.mj_forward(self.model, self.data)
+        self.step(round(settle / self.model.opt.timestep))
+
+    @property
+    def time(self) -> float:
+        """Simulated seconds since the start."""
+        return float(self.data.time)
+
+    def step(self, n: int = 1) -> None:
+        """Advance the physics by ``n`` time steps with the current controls."""
+        mujoco.mj_step(self.model, self.data, n)
+
+    def body(self, name: str) -> int:
+        """The body id of ``name``.
+
+        Raises:
+            KeyError: for an unknown body.
+        """
+        i = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
+        if i < 0:
+            raise KeyError(f"no body {name!r} in the world (objects: {', '.join(self.scene.names)})")
+        return i
+
+    def position(self, name: str) -> np.ndarray:
+        """Ground-truth centre of body ``name``."""
+        return self.data.xpos[self.body(name)].copy()
+
+    def in_box(self, name: str) -> bool:
+        """Whether object ``name`` lies inside the box: centre within the inner walls and below the rim."""
+        b, t = self.scene.box, self.scene.table
+        p = self.position(name)
+        return bool(
+            abs(p[0] - b.centre[0]) < b.inner_size[0] / 2
+            and abs(p[1] - b.centre[1]) < b.inner_size[1] / 2
+            and t.height < p[2] < t.height + b.height
+        )
+
+    def objects_in_box(self) -> list[str]:
+        """The scene's objects now inside the box, in scene order."""
+        return [n for n in self.scene.names if self.in_box(n)]
