@@ -124,7 +124,7 @@ class Demonstration:
         Raises:
             DemonstrationError: naming the file, the demonstration and the segment at fault.
         """
-        fallback = f"#{index}" if index is not None else None
+        fallback = f"#{index}" if index is not None else (pathlib.Path(file).stem if file else None)
         if not isinstance(d, dict):
             raise DemonstrationError(f"expected a JSON object, got {type(d).__name__}", file, fallback)
         name = d.get("name", fallback or "demonstration")

@@ -4,7 +4,8 @@ The five steps run on a snapshot of the model (the model is never changed):
 
 1. remove contradictory precedences: a pair observed mostly as precedence (before/meets and their
    inverses) whose minority direction reaches ``contradiction`` of its precedence observations is
-   unordered;
+   unordered (a pair predominantly concurrent in the demonstrations showing both is not a precedence
+   pair);
 2. execution threads: chains of predominant ``meets`` between actions on the same object;
 3. concurrency: ``equals``, then ``starts``/``finishes``, then ``during``/``overlaps`` (with their
    inverses), each fixed only when it keeps the fixed network path consistent (:mod:`ttm.consistency`);
@@ -123,11 +124,14 @@ class _Inference:
         self.prec = f[:, :, B] + f[:, :, M]  # i precedes j
         both = self.prec + self.prec.T
         minority = np.divide(np.minimum(self.prec, self.prec.T), both, out=np.zeros_like(both), where=both > 0)
-        mostly = (both > 0) & (both >= p.precedence_share * total)
-        self.removed = mostly & (minority >= p.contradiction)
         with np.errstate(divide="ignore", invalid="ignore"):
             self.share = np.where(self.together[:, :, None] > 0, f / self.together[:, :, None], 0.0)
             self.prec_share = np.where(total > 0, self.prec / total, 0.0)
+        # A recurring action is concurrent with each partner once per demonstration and before/after it
+        # otherwise: such a pair is concurrent, not a contradictory precedence.
+        concurrent = self.share[:, :, _CONCURRENT].max(axis=2, initial=0.0) > p.dominance
+        mostly = (both > 0) & (both >= p.precedence_share * total) & ~concurrent
+        self.removed = mostly & (minority >= p.contradiction)
 
     def identify_threads(self) -> None:
         codes = {o: k for k, o in enumerate(sorted({o for o in self.objects if o}))}

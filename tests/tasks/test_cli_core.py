@@ -1,0 +1,83 @@
+"""The ``ttm learn`` and ``ttm infer`` commands, run as a user runs them."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from tasks.cli import main
+from ttm.model import TemporalTaskModel
+
+DEMOS = "tasks/cleanup/demonstrations"
+SYNTHETIC = [f"{DEMOS}/synthetic_{k}.json" for k in range(1, 10)]
+
+
+def test_learn_then_infer_json(tmp_path, capsys):
+    model = tmp_path / "m.json"
+    assert main(["learn", *SYNTHETIC, "-o", str(model)]) == 0
+    assert main(["infer", str(model), "--format", "json", "-o", str(tmp_path / "s.json")]) == 0
+    s = json.loads((tmp_path / "s.json").read_text())
+    assert [r["from"] + r["to"] for r in s["subtask_relations"]] == ["S1S2", "S2S3"]
+    # extend the model with the human demonstration (its file says weight 9)
+    assert main(["learn", f"{DEMOS}/human_1.json", "--model", str(model), "-o", str(model)]) == 0
+    assert TemporalTaskModel.load(model).n_demonstrations == 10
+    capsys.readouterr()
+    assert main(["infer", str(model), "--format", "json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    names = {t["id"]: t["name"] for t in s["subtasks"]}
+    assert [(names[r["from"]], names[r["to"]]) for r in s["subtask_relations"]] == [("soy_milk", "rusk")]
+
+
+def test_text_and_dot(tmp_path, capsys):
+    model = tmp_path / "m.json"
+    main(["learn", DEMOS, "-o", str(model)])
+    capsys.readouterr()
+    main(["infer", str(model)])
+    text = capsys.readouterr().out
+    assert "S2 (soy_milk) before S3 (rusk)" in text
+    main(["infer", str(model), "--format", "dot"])
+    dot = capsys.readouterr().out
+    assert dot.startswith("digraph") and "cluster_S1" in dot and "label=before" in dot
+
+
+def test_weight_and_thresholds_are_options(tmp_path, capsys):
+    model = tmp_path / "m.json"
+    main(["learn", *SYNTHETIC, "-o", str(model)])
+    main(["learn", f"{DEMOS}/human_1.json", "--weight", "1", "--model", str(model), "-o", str(model)])
+    capsys.readouterr()
+    main(["infer", str(model), "--format", "json"])  # 1 reversal in 10: human error, the chain stays
+    assert len(json.loads(capsys.readouterr().out)["subtask_relations"]) == 2
+    main(["infer", str(model), "--format", "json", "--contradiction", "0.05"])  # ... unless 10% is enough
+    assert len(json.loads(capsys.readouterr().out)["subtask_relations"]) == 1
+
+
+def test_bimacs_input(tmp_path):
+    take = {"right_hand": [0, 3, 30, 4, 60], "left_hand": [0, 5, 90]}
+    (tmp_path / "t.json").write_text(json.dumps(take))
+    assert main(["learn", str(tmp_path / "t.json"), "--bimacs", "--fps", "15", "-o", str(tmp_path / "m.json")]) == 0
+    assert set(TemporalTaskModel.load(tmp_path / "m.json").actions) == {"lift", "place", "hold"}
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "tasks.cli", *args], capture_output=True, text=True)
+
+
+@pytest.mark.parametrize("content", ['{"format": "ttm-demonstration/1", "name": "d", "tracks": {"left": [{"action": "lift", "start": 2, "end": 1}]}}', "", "{oops"])
+def test_bad_input_exits_2_with_one_line_and_keeps_the_model(tmp_path, content):
+    model = tmp_path / "m.json"
+    assert run_cli("learn", DEMOS, "-o", str(model)).returncode == 0
+    before = model.read_bytes()
+    (tmp_path / "bad.json").write_text(content)
+    r = run_cli("learn", str(tmp_path / "bad.json"), "--model", str(model), "-o", str(model))
+    assert r.returncode == 2
+    assert r.stderr.count("\n") == 1 and "bad.json" in r.stderr and "Traceback" not in r.stderr
+    assert model.read_bytes() == before
+
+
+def test_bad_model_file_exits_2(tmp_path):
+    (tmp_path / "m.json").write_text('{"format": "ttm-model/9"}')
+    r = run_cli("infer", str(tmp_path / "m.json"))
+    assert r.returncode == 2 and "m.json" in r.stderr and "Traceback" not in r.stderr
+    r = run_cli("infer", str(tmp_path / "missing.json"))
+    assert r.returncode == 2 and "missing.json" in r.stderr
