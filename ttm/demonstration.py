@@ -67,6 +67,10 @@ class Segment:
     """The model's name of the action, ``verb object``."""
 
     def __post_init__(self) -> None:
+        if not (math.isfinite(self.start) and math.isfinite(self.end)):
+            raise DemonstrationError(f"{self.verb!r}: non-finite time ({self.start}, {self.end})")
+        if self.end <= self.start:
+            raise DemonstrationError(f"{self.verb!r}: end <= start ({self.end} <= {self.start})")
         object.__setattr__(self, "action", action_name(self.verb, self.object))
 
     @property
@@ -97,8 +101,8 @@ class Demonstration:
 
     def __post_init__(self) -> None:
         _check_weight(self.weight, None, self.name)
-        for track, segments in self.tracks.items():
-            _check_track(segments, None, self.name, track)
+        tracks = {t: _check_track(tuple(segs), None, self.name, t) for t, segs in self.tracks.items()}
+        object.__setattr__(self, "tracks", tracks)  # time-ordered, whatever order they came in
 
     @property
     def segments(self) -> list[tuple[str, Segment]]:

@@ -6,7 +6,8 @@ The five steps run on a snapshot of the model (the model is never changed):
    inverses) whose minority direction reaches ``contradiction`` of its precedence observations is
    unordered (a pair predominantly concurrent in the demonstrations showing both is not a precedence
    pair);
-2. execution threads: chains of predominant ``meets`` between actions on the same object;
+2. execution threads: chains of predominant ``meets`` between actions on the same object (or both
+   without an object);
 3. concurrency: ``equals``, then ``starts``/``finishes``, then ``during``/``overlaps`` (with their
    inverses), each fixed only when it keeps the fixed network path consistent (:mod:`ttm.consistency`);
 4. subtasks: the weakly connected components of the fixed relations; a component with more than two
@@ -134,9 +135,11 @@ class _Inference:
         self.removed = mostly & (minority >= p.contradiction)
 
     def identify_threads(self) -> None:
-        codes = {o: k for k, o in enumerate(sorted({o for o in self.objects if o}))}
-        obj = np.array([codes.get(o, -1) for o in self.objects])
-        same = (obj[:, None] == obj[None, :]) & (obj[:, None] >= 0)
+        # Actions without an object (verb-only labels, as in the official bimacs ground truth) count as
+        # handling the same, unknown object: the thread then rests on meets alone.
+        codes = {o: k for k, o in enumerate(sorted({o or "" for o in self.objects}))}
+        obj = np.array([codes[o or ""] for o in self.objects])
+        same = obj[:, None] == obj[None, :]
         meets = self.share[:, :, M]
         cand = same & (meets > self.p.dominance) & (self.freq[:, :, M] > self.freq[:, :, MB]) & ~self.removed
         self.succ: dict[int, int] = {}
