@@ -180,6 +180,7 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
             self._blackboard.register_key(key, access=py_trees.common.Access.WRITE)
         self._cache_key: typing.Any = None
         self._cache_source: typing.Any = None
+        self._precedence: tuple[_Compiled | None, list[tuple[str, str]]] = (None, [])
         self._compiled: _Compiled | None = None
         self._reset_records()
         if not callable(constraints):
@@ -226,12 +227,14 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
     def precedence(self) -> list[tuple[str, str]]:
         """The precedence between children as last read, as the transitive reduction (for displays)."""
         compiled = self._compiled or self._constraints()
-        closure = nx.DiGraph()
-        closure.add_nodes_from(compiled.names)
-        closure.add_edges_from((a, b) for b, before in compiled.before.items() for a in before if a != b)
-        if not nx.is_directed_acyclic_graph(closure):
-            return sorted(closure.edges)
-        return sorted(nx.transitive_reduction(closure).edges)
+        if self._precedence[0] is not compiled:
+            closure = nx.DiGraph()
+            closure.add_nodes_from(compiled.names)
+            closure.add_edges_from((a, b) for b, before in compiled.before.items() for a in before if a != b)
+            if nx.is_directed_acyclic_graph(closure):
+                closure = nx.transitive_reduction(closure)
+            self._precedence = (compiled, sorted(closure.edges))
+        return list(self._precedence[1])
 
     def admissible(self) -> list[str]:
         """The children that could be chosen now, in order of preference (reads the constraints)."""

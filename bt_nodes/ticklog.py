@@ -1,0 +1,239 @@
+"""The JSON-lines tick log: one snapshot of the whole tree per tick, written by a py_trees visitor.
+
+Each line is one record in py_trees_js' snapshot shape, plus the tick number::
+
+    {"tick": 3, "timestamp": 1765540000.1, "changed": true, "root": "<id>", "tip": "<id>",
+     "visited_path": ["<id>", ...],
+     "behaviours": {"<id>": {"id": "<id>", "name": "soy_milk", "status": "RUNNING",
+                             "message": "soy_milk running", "colour": "#FFA500",
+                             "children": ["<id>", ...],
+                             "data": {"Type": "bt_nodes.hands.Thread", "Kind": "sequence",
+                                      "Feedback": "...", "Memory": true}}}}
+
+Ids are the behaviours' uuids as strings; ``message`` (also ``data.Feedback``, where py_trees_js shows
+it) is the feedback message; ``visited_path`` lists the behaviours ticked in that tick; ``Kind`` is one
+of selector, sequence, parallel, decorator, behaviour. An :class:`~bt_nodes.AdmissibleSubtaskSelector`
+adds ``data.Subtasks``: its records (done, deferred, attempts, failures, running), ``retries`` and
+``precedence``, the precedence between its children as ``[before, after]`` name pairs.
+
+Usage with a py_trees tree::
+
+    tree = py_trees.trees.BehaviourTree(root)
+    with TickLogVisitor("run.jsonl") as log:
+        tree.add_visitor(log)
+        tree.tick_tock(period_ms=0, number_of_iterations=100)
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import pathlib
+import time
+import typing
+
+import py_trees
+from py_trees.common import Status
+
+from bt_nodes.selector import AdmissibleSubtaskSelector
+from ttm.errors import InputError
+
+COLOURS = {
+    "selector": "#00FFFF",
+    "sequence": "#FFA500",
+    "parallel": "#FFFF00",
+    "decorator": "#DDDDDD",
+    "behaviour": "#555555",
+}
+"""py_trees_js' node colours, by kind."""
+
+
+def kind(behaviour: py_trees.behaviour.Behaviour) -> str:
+    """selector, sequence, parallel, decorator or behaviour: what py_trees' displays draw it as."""
+    if isinstance(behaviour, py_trees.composites.Selector):
+        return "selector"
+    if isinstance(behaviour, py_trees.composites.Sequence):
+        return "sequence"
+    if isinstance(behaviour, py_trees.composites.Parallel):
+        return "parallel"
+    if isinstance(behaviour, py_trees.decorators.Decorator):
+        return "decorator"
+    return "behaviour"
+
+
+def _node(b: py_trees.behaviour.Behaviour) -> dict[str, typing.Any]:
+    k = kind(b)
+    data: dict[str, typing.Any] = {
+        "Type": py_trees.utilities.get_fully_qualified_name(b),
+        "Kind": k,
+        "Feedback": b.feedback_message,
+    }
+    if k in ("selector", "sequence"):
+        data["Memory"] = bool(getattr(b, "memory", False))
+    if k == "parallel":
+        data["Policy"] = type(b.policy).__name__
+        data["Synchronise"] = bool(b.policy.synchronise)
+    if isinstance(b, AdmissibleSubtaskSelector):
+        data["Subtasks"] = {
+            "done": list(b.done),
+            "deferred": b.deferred,
+            "attempts": b.attempts,
+            "failures": b.failures,
+            "running": b.running,
+            "retries": b.retries,
+            "precedence": [list(e) for e in b.precedence()],
+        }
+    node: dict[str, typing.Any] = {
+        "id": str(b.id),
+        "name": b.name,
+        "status": b.status.value,
+        "message": b.feedback_message,
+        "colour": COLOURS[k],
+        "data": data,
+    }
+    if b.children:
+        node["children"] = [str(c.id) for c in b.children]
+    return node
+
+
+def snapshot(
+    root: py_trees.behaviour.Behaviour,
+    visited: typing.Iterable[py_trees.behaviour.Behaviour] = (),
+    tick: int = 0,
+    previous: dict[str, typing.Any] | None = None,
+) -> dict[str, typing.Any]:
+    """A py_trees_js snapshot of the tree under ``root`` (see the module documentation).
+
+    Args:
+        root: the root of the tree.
+        visited: the behaviours ticked in this tick, in the order they were visited.
+        tick: the tick number.
+        previous: the previous tick's snapshot, to set ``changed``.
+    """
+    behaviours = {str(b.id): _node(b) for b in root.iterate()}
+    tip = root.tip()
+    visited_path = list(dict.fromkeys(str(b.id) for b in visited))
+    changed = previous is None or visited_path != previous["visited_path"] or any(
+        previous["behaviours"].get(i, {}).get("status") != n["status"] for i, n in behaviours.items()
+    )
+    return {
+        "tick": tick,
+        "timestamp": time.time(),
+        "changed": changed,
+        "root": str(root.id),
+        "tip": str(tip.id) if tip is not None else None,
+        "visited_path": visited_path,
+        "behaviours": behaviours,
+    }
+
+
+class TickLogVisitor(py_trees.visitors.VisitorBase):
+    """Writes one :func:`snapshot` per tick as a JSON line (add it to a py_trees BehaviourTree).
+
+    The visitor sees the behaviours ticked in a tick (the root last) and writes the record when the
+    tick is finalised; ticks are numbered from 0. The file is flushed after every record, so a crash
+    loses at most the tick in progress.
+
+    Args:
+        target: a path (created or truncated) or an open text stream.
+    """
+
+    def __init__(self, target: str | os.PathLike | typing.TextIO):
+        super().__init__(full=False)
+        if isinstance(target, (str, os.PathLike)):
+            self._stream: typing.TextIO = open(target, "w", encoding="utf-8")
+            self._owned = True
+        else:
+            self._stream, self._owned = target, False
+        self.tick = 0
+        self._visited: list[py_trees.behaviour.Behaviour] = []
+        self._previous: dict[str, typing.Any] | None = None
+
+    def initialise(self) -> None:
+        """Start a tick."""
+        self._visited = []
+
+    def run(self, behaviour: py_trees.behaviour.Behaviour) -> None:
+        """Note a ticked behaviour."""
+        self._visited.append(behaviour)
+
+    def finalise(self) -> None:
+        """Write the tick's record (nothing if nothing was ticked)."""
+        if not self._visited:
+            return
+        record = snapshot(self._visited[-1], self._visited, self.tick, self._previous)
+        self._stream.write(json.dumps(record, separators=(",", ":")) + "\n")
+        self._stream.flush()
+        self._previous = record
+        self.tick += 1
+
+    def close(self) -> None:
+        """Close the file (a stream passed in is left open)."""
+        if self._owned:
+            self._stream.close()
+
+    def __enter__(self) -> "TickLogVisitor":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _check_record(record: typing.Any, where: str) -> dict[str, typing.Any]:
+    if not isinstance(record, dict):
+        raise InputError(f"{where}: expected a JSON object, got {type(record).__name__}")
+    for key, types in (("tick", int), ("root", str), ("behaviours", dict), ("visited_path", list)):
+        if not isinstance(record.get(key), types) or isinstance(record.get(key), bool):
+            raise InputError(f"{where}: missing or invalid {key!r} (not a tick log record)")
+    behaviours = record["behaviours"]
+    for i, node in behaviours.items():
+        if not isinstance(node, dict) or not all(k in node for k in ("id", "name", "status")):
+            raise InputError(f"{where}: behaviour {i!r} needs 'id', 'name' and 'status'")
+        if node["status"] not in {s.value for s in Status}:
+            raise InputError(f"{where}: behaviour {i!r} has an unknown status {node['status']!r}")
+        for child in node.get("children", ()):
+            if child not in behaviours:
+                raise InputError(f"{where}: behaviour {i!r} has an unknown child {child!r}")
+    if record["root"] not in behaviours:
+        raise InputError(f"{where}: the root {record['root']!r} is not among the behaviours")
+    return record
+
+
+def read_tick_log(path: str | os.PathLike) -> list[dict[str, typing.Any]]:
+    """Every record of a tick log, validated.
+
+    Raises:
+        InputError: naming the file and line of a missing, empty or malformed log.
+    """
+    p = pathlib.Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise InputError(f"{p}: cannot read the tick log: {getattr(e, 'strerror', None) or e}") from None
+    records = []
+    for n, line in enumerate(io.StringIO(text), start=1):
+        if not line.strip():
+            continue
+        try:
+            record = json.loads(line)
+        except json.JSONDecodeError as e:
+            raise InputError(f"{p}: line {n}: malformed JSON: {e.msg}") from None
+        records.append(_check_record(record, f"{p}: line {n}"))
+    if not records:
+        raise InputError(f"{p}: empty tick log")
+    return records
+
+
+def record_at(records: typing.Sequence[dict[str, typing.Any]], tick: int | None, source: str = "log") -> dict[str, typing.Any]:
+    """The record of ``tick`` (the last one when None).
+
+    Raises:
+        InputError: when the log has no such tick, naming the ticks it has.
+    """
+    if tick is None:
+        return records[-1]
+    for r in records:
+        if r["tick"] == tick:
+            return r
+    raise InputError(f"{source}: no tick {tick} (ticks {records[0]['tick']}..{records[-1]['tick']})")
