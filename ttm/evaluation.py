@@ -520,7 +520,7 @@ def evaluate(
         with concurrent.futures.ProcessPoolExecutor(
             workers, mp_context=ctx, initializer=_init_worker, initargs=(demos, obs, truth, margin, params)
         ) as pool:
-            for k, r in enumerate(pool.map(_worker_scenario, orders, chunksize=max(1, scenarios // (8 * workers)))):
+            for k, r in enumerate(pool.map(_worker_scenario, orders, chunksize=max(1, scenarios // (25 * workers)))):
                 results.append(r)
                 if progress:
                     progress(k + 1, scenarios)

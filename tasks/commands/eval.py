@@ -1,0 +1,172 @@
+"""``ttm eval DATASET... [--scenarios N] [--seed S] [--noise K=V,...] [--plot FILE.png] [--json FILE]``:
+learning curves against ground truth (the paper's Fig. 3 and 4) for the model and two baselines.
+
+DATASET is ``motor_disassembly``, ``muesli`` (the datasets shipped in ``tasks/``) or any folder with
+demonstrations and a ``ground_truth.json``. Every scenario starts from one random demonstration and adds
+the unseen ones one at a time, inferring after each; the version-space precedence graph and the naive
+most-frequent relation run on the same scenarios and the same (noisy) data. Scenarios run in processes
+(``--workers``, default: every core).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import io
+import json
+import pathlib
+import sys
+import time
+
+import tasks
+from tasks.cli import UsageError
+from ttm.evaluation import METHODS, Evaluation, Noise, evaluate, load_dataset
+from ttm.files import write_atomic
+from ttm.inference import InferenceParams
+
+SHIPPED = ("motor_disassembly", "muesli")
+COLORS = {"ttm": "tab:blue", "version_space": "tab:orange", "naive": "tab:gray"}
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("eval", help="learning curves against ground truth, with baselines (Fig. 3 and 4)",
+                       description=__doc__.split(":", 1)[1].strip())
+    p.add_argument("datasets", nargs="+", metavar="DATASET", help=f"{' | '.join(SHIPPED)} | DIR")
+    p.add_argument("--scenarios", type=int, default=100, help="learning scenarios per dataset (default 100)")
+    p.add_argument("--seed", type=int, default=0, help="seeds the scenario orders and the noise (default 0)")
+    p.add_argument("--noise", default="", metavar="K=V,...",
+                   help="jitter=SECONDS (boundary std), drop=P (per segment), spurious=RATE (extra segments per "
+                        "segment), errors=FRACTION (demonstrations violating a true constraint), e.g. errors=0.1")
+    p.add_argument("--plot", metavar="FILE.png", help="write Fig. 3 (per dataset) and Fig. 4 (all datasets) here")
+    p.add_argument("--json", metavar="FILE", help="write the curves here (one object per dataset; an array for several)")
+    p.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
+    p.add_argument("--margin", type=float, default=0.33, help="soft Allen margin in seconds (default 0.33)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    for f in dataclasses.fields(InferenceParams):
+        p.add_argument(f"--{f.name.replace('_', '-')}", type=float, default=None, dest=f.name,
+                       help=f"inference threshold (default {f.default})")
+    p.set_defaults(run=run)
+
+
+def dataset_folder(name: str) -> pathlib.Path:
+    """The folder of a shipped dataset name, else ``name`` as a path.
+
+    Raises:
+        UsageError: when it is neither.
+    """
+    if name in SHIPPED:
+        return pathlib.Path(tasks.__file__).parent / name
+    path = pathlib.Path(name)
+    if not path.is_dir():
+        raise UsageError(f"{name}: no such dataset (shipped: {', '.join(SHIPPED)}) and no such folder")
+    return path
+
+
+class ProgressBar:
+    """A one-line progress bar on a stream (stderr), redrawn in place."""
+
+    def __init__(self, label: str, stream: io.TextIOBase = sys.stderr, width: int = 30):
+        self.label, self.stream, self.width, self.t0 = label, stream, width, time.perf_counter()
+
+    def __call__(self, done: int, total: int) -> None:
+        filled = int(self.width * done / total)
+        bar = "#" * filled + "." * (self.width - filled)
+        elapsed = time.perf_counter() - self.t0
+        end = "\n" if done == total else ""
+        self.stream.write(f"\r{self.label} [{bar}] {done}/{total} scenarios, {elapsed:.1f} s{end}")
+        self.stream.flush()
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.scenarios < 1:
+        raise UsageError(f"--scenarios must be >= 1, got {args.scenarios}")
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    for out in (args.plot, args.json):
+        if out and not pathlib.Path(out).resolve().parent.is_dir():
+            raise UsageError(f"{out}: the folder does not exist")
+    noise = Noise.parse(args.noise)
+    params = {f.name: getattr(args, f.name) for f in dataclasses.fields(InferenceParams) if getattr(args, f.name) is not None}
+    InferenceParams(**params)  # bad values fail now, not in a worker
+    datasets = [load_dataset(dataset_folder(name)) for name in args.datasets]
+    results = []
+    for ds in datasets:
+        bar = None if args.quiet else ProgressBar(ds.name)
+        t0 = time.perf_counter()
+        ev = evaluate(ds, args.scenarios, args.seed, noise, args.margin, params, args.workers, bar)
+        print(summary(ev, len(ds.demonstrations), time.perf_counter() - t0))
+        results.append(ev)
+    if args.json:
+        docs = [ev.to_dict() for ev in results]
+        write_atomic(args.json, json.dumps(docs[0] if len(docs) == 1 else docs, indent=1) + "\n")
+    if args.plot:
+        write_atomic(args.plot, plot(results))
+    return 0
+
+
+def summary(ev: Evaluation, n_demos: int, seconds: float) -> str:
+    """A short table: precision, recall and correct fraction after 1, 10 and all demonstrations."""
+    points = sorted({1, min(10, n_demos), n_demos})
+    noise = ev.noise.to_text() or "none"
+    lines = [f"{ev.dataset}: {n_demos} demonstrations, {ev.scenarios} scenarios, seed {ev.seed}, noise {noise}, "
+             f"{seconds:.1f} s",
+             f"  {'method':<14}" + "".join(f"  {'n=' + str(n) + ': P / R / correct':>30}" for n in points)]
+    for m in METHODS:
+        cells = []
+        for n in points:
+            a = ev.at(m, n)
+            cells.append(f"{a['precision_mean']:.3f} / {a['recall_mean']:.3f} / {a['correct_fraction']:.2f}")
+        lines.append(f"  {m:<14}" + "".join(f"  {c:>30}" for c in cells))
+    return "\n".join(lines)
+
+
+def plot(results: list[Evaluation]) -> bytes:
+    """PNG bytes: Fig. 3 (mean precision and recall +- std over demonstrations) for each dataset and Fig. 4
+    (fraction of scenarios with exactly the true inter-subtask relations) for all, every method on the same
+    axes."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = len(results)
+    fig, axes = plt.subplots(1, n + 1, figsize=(5.2 * (n + 1), 4.2), squeeze=False)
+    styles = {"precision": "-", "recall": "--"}
+    drawn = METHODS[::-1]  # the model on top
+    width = {"ttm": 2.0, "version_space": 1.4, "naive": 1.2}
+    for ax, ev in zip(axes[0], results):
+        for m in drawn:
+            c = ev.methods[m]
+            for measure, style in styles.items():
+                mean, std = (getattr(c, f"{measure}_{s}") for s in ("mean", "std"))
+                lo = [a - b for a, b in zip(mean, std)]
+                hi = [a + b for a, b in zip(mean, std)]
+                ax.plot(c.n_demos, mean, style, color=COLORS[m], linewidth=width[m], label=f"{m} {measure}")
+                ax.fill_between(c.n_demos, lo, hi, color=COLORS[m], alpha=0.12, linewidth=0)
+        ax.set(title=f"Fig. 3: {ev.dataset}{_noise_title(ev)}", xlabel="demonstrations", ylabel="score", ylim=(-0.02, 1.05))
+        ax.set_xscale("log")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="lower right")
+    ax = axes[0][n]
+    dash = ["-", "--", ":", "-."]
+    for k, ev in enumerate(results):
+        for m in drawn:
+            c = ev.methods[m]
+            ax.plot(c.n_demos, [100 * x for x in c.correct_fraction], dash[k % 4], color=COLORS[m], linewidth=width[m],
+                    label=f"{ev.dataset}: {m}")
+    ax.set(title="Fig. 4: scenarios with the true inter-subtask relations", xlabel="demonstrations",
+           ylabel="% of scenarios", ylim=(-2, 102))
+    ax.set_xscale("log")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="center right")
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def _noise_title(ev: Evaluation) -> str:
+    text = ev.noise.to_text()
+    return f" ({text})" if text else ""
+
