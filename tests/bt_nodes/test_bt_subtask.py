@@ -171,3 +171,60 @@ def test_halting_a_bimanual_subtask_cancels_the_running_skills_and_frees_the_arm
     tree.stop(Status.INVALID)
     assert set(world.of("cancel")) == {"hold bowl", "lift milk"}
     assert py_trees.blackboard.Blackboard.get("/hands/holders") == {"right": None, "left": None}
+
+
+class Report(py_trees.behaviour.Behaviour):
+    """A user's own leaf reading the selector's records from the blackboard."""
+
+    def __init__(self, key):
+        super().__init__(name="report")
+        self.reader = self.attach_blackboard_client(name="report")
+        self.reader.register_key(key, access=py_trees.common.Access.READ)
+        self.key, self.seen = key, None
+
+    def update(self):
+        self.seen = self.reader.get(self.key)
+        return Status.SUCCESS
+
+
+def test_embedded_in_a_users_tree_with_a_check_before_and_a_report_after():
+    world = cleanup_world()
+    check = py_trees.behaviours.Success(name="table in reach")
+    report = Report("/admissible/clean_up/done")
+    selector = build_tree(cleanup_structure(), world.skills(), name="clean up")
+    mission = py_trees.composites.Sequence("mission", memory=True, children=[check, selector, report])
+    tree = py_trees.trees.BehaviourTree(mission)
+    for n in range(1, 60):
+        world.tick = n
+        tree.tick()
+        if mission.status != Status.RUNNING:
+            break
+    assert mission.status == Status.SUCCESS
+    assert report.seen == ["soy_milk", "cereal_bars", "rusk"] == list(selector.done)
+    assert world.of("fail") == ["lift cereal_bars"]
+
+
+def test_embedded_below_a_higher_priority_branch_it_is_halted_and_later_starts_afresh():
+    world = cleanup_world(duration=3)
+    alarm = {"on": False}
+    class Alarm(py_trees.behaviour.Behaviour):
+        def update(self):
+            return Status.RUNNING if alarm["on"] else Status.FAILURE
+
+    selector = build_tree(cleanup_structure(), world.skills(), name="clean up")
+    root = py_trees.composites.Selector("root", memory=False, children=[Alarm("alarm"), selector])
+    for n in range(1, 4):
+        world.tick = n
+        root.tick_once()
+    assert selector.running == "soy_milk"
+    alarm["on"] = True
+    world.tick = 4
+    root.tick_once()
+    assert selector.status == Status.INVALID and world.of("cancel") == ["drop soy_milk"]
+    alarm["on"] = False
+    for n in range(5, 60):
+        world.tick = n
+        root.tick_once()
+        if root.status != Status.RUNNING:
+            break
+    assert root.status == Status.SUCCESS and selector.done == ("soy_milk", "cereal_bars", "rusk")
