@@ -20,6 +20,9 @@ def structure_text(structure: TaskStructure) -> str:
         lines += [f"  {a} ({names[a]}) before {b} ({names[b]})" for a, b in structure.precedence]
     else:
         lines.append("  none: any order")
+    if structure.removed_precedences:
+        lines.append(f"contradictory precedences removed (step 1): {len(structure.removed_precedences)}")
+        lines += [f"  {a} / {b}" for a, b in structure.removed_precedences]
     if structure.left_out:
         lines.append("left out:")
         lines += [f"  {a}: {why}" for a, why in structure.left_out]
