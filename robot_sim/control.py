@@ -76,7 +76,7 @@ class ArmController:
         self.q = data.qpos[arm.qpos].copy()
         self._move: Move | None = None
         self._hold_pos, self._hold_rot = self.commanded_pose()
-        self.residual = 0.0
+        self.residual = 0.0  # of the last IK step; the start posture is exact
 
     def commanded_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Grip-site position and rotation of the commanded posture."""
@@ -122,8 +122,16 @@ class ArmController:
         return float(self.data.qpos[self.arm.finger_qpos].sum())
 
     def update(self) -> None:
-        """One control tick: IK towards the reference pose, then command the joint servos."""
+        """One control tick: an IK step towards the reference pose, then command the joint servos.
+
+        An arm holding a pose it has converged to costs nothing.
+        """
+        if self._move is None and self.residual < 1e-4:
+            return
         pos, rot = self._move.at(self.data.time) if self._move else (self._hold_pos, self._hold_rot)
-        self.q, err = ik.step_towards(self.model, self.scratch, self.arm, self.q, pos, rot, iterations=2)
-        self.residual = float(np.linalg.norm(err[:3]))
+        self.q, err = ik.step_towards(self.model, self.scratch, self.arm, self.q, pos, rot)
+        self.residual = float(np.linalg.norm(err))
         self.data.ctrl[self.arm.actuators] = self.q
+        if self._move is not None and self._move.done(self.data.time):
+            self._hold_pos, self._hold_rot = self._move.end_pos, rot
+            self._move = None

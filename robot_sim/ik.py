@@ -55,24 +55,22 @@ def dls_step(model: mujoco.MjModel, data: mujoco.MjData, arm: ArmIndex, err: np.
     jac = np.zeros((6, model.nv))
     mujoco.mj_jacSite(model, data, jac[:3], jac[3:], arm.site)
     j = jac[:, arm.dofs]
-    jjt = j @ j.T + DAMPING**2 * np.eye(6)
-    pinv = j.T @ np.linalg.solve(jjt, np.eye(6))
-    dq = pinv @ err + (np.eye(len(q)) - pinv @ j) @ (POSTURE_GAIN * (arm.rest - q))
+    jjt = j @ j.T
+    jjt[np.diag_indices(6)] += DAMPING**2
+    pinv = np.linalg.solve(jjt, j).T  # J^T (J J^T + l^2 I)^-1, as jjt is symmetric
+    pull = POSTURE_GAIN * (arm.rest - q)
+    dq = pinv @ err + pull - pinv @ (j @ pull)
     scale = np.max(np.abs(dq)) / MAX_STEP
     return dq / scale if scale > 1 else dq
 
 
 def step_towards(
-    model: mujoco.MjModel, scratch: mujoco.MjData, arm: ArmIndex, q: np.ndarray, pos: np.ndarray, rot: np.ndarray, iterations: int = 1
+    model: mujoco.MjModel, scratch: mujoco.MjData, arm: ArmIndex, q: np.ndarray, pos: np.ndarray, rot: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``iterations`` IK steps from ``q``; returns the new angles (within joint limits) and the remaining error."""
-    q = q.copy()
-    for _ in range(iterations):
-        forward(model, scratch, arm, q)
-        err = pose_error(scratch, arm.site, pos, rot)
-        q = np.clip(q + dls_step(model, scratch, arm, err, q), arm.lower, arm.upper)
+    """One IK step from ``q``; returns the new angles (within joint limits) and the error before the step."""
     forward(model, scratch, arm, q)
-    return q, pose_error(scratch, arm.site, pos, rot)
+    err = pose_error(scratch, arm.site, pos, rot)
+    return np.clip(q + dls_step(model, scratch, arm, err, q), arm.lower, arm.upper), err
 
 
 def solve(
@@ -83,9 +81,13 @@ def solve(
     Stops early once within 0.5 mm and 0.005 rad.
     """
     q = q0.copy()
-    err = np.full(6, np.inf)
     for _ in range(iterations):
-        q, err = step_towards(model, scratch, arm, q, pos, rot)
+        forward(model, scratch, arm, q)
+        err = pose_error(scratch, arm.site, pos, rot)
         if np.linalg.norm(err[:3]) < 5e-4 and np.linalg.norm(err[3:]) < 5e-3:
             break
+        q = np.clip(q + dls_step(model, scratch, arm, err, q), arm.lower, arm.upper)
+    else:
+        forward(model, scratch, arm, q)
+        err = pose_error(scratch, arm.site, pos, rot)
     return IKResult(q=q, position_error=float(np.linalg.norm(err[:3])), rotation_error=float(np.linalg.norm(err[3:])))

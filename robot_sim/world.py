@@ -64,8 +64,8 @@ def build_spec(scene: Scene) -> mujoco.MjSpec:
         body.add_geom(name=name, type=box_geom, size=[s / 2 for s in o.size], mass=o.mass, rgba=list(o.colour),
                       friction=list(OBJECT_FRICTION), contype=WORLD_CONTYPE, conaffinity=WORLD_CONAFFINITY)
 
-    view_pos = np.array([t.centre[0] + 1.1, t.centre[1] + 0.9, t.height + 0.85])
-    view_target = np.array([t.centre[0] - 0.1, t.centre[1] - 0.15, t.height + 0.05])
+    view_pos = np.array([t.centre[0] + 0.95, t.centre[1] - 0.85, t.height + 0.75])
+    view_target = np.array([t.centre[0] - 0.15, t.centre[1] - 0.1, t.height + 0.15])
     cam = world.add_camera(name="overview", pos=view_pos, fovy=50)
     cam.alt.type = mujoco.mjtOrientation.mjORIENTATION_XYAXES
     cam.alt.xyaxes = _look_at(view_pos, view_target)

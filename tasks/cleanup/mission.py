@@ -1,0 +1,217 @@
+"""The clean-up mission: learn the task model from demonstrations, infer, build the tree, run it on the robot.
+
+The paper's Section V-C: with the human demonstration weighted 9, only "soy milk before rusk" is left; the
+robot tries the cereal bars first (the demonstrated order starts there), cannot see them behind the soy
+milk, clears the soy milk instead, then takes the cereal bars and the rusk. With only the 9 synthetic
+demonstrations the plan is cereal bars -> soy milk -> rusk and the mission ends in a deadlock.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import random
+import time
+import typing
+
+import py_trees
+from py_trees.common import Status
+
+from bt_nodes import build_tree
+from bt_nodes.ticklog import TickLogVisitor
+from robot_sim.robot import Robot
+from robot_sim.scene import Scene
+from robot_sim.world import World
+from tasks.cleanup.skills import SkillEvent, skill_library
+from ttm.demonstration import Demonstration
+from ttm.inference import infer
+from ttm.model import TemporalTaskModel
+from ttm.structure import TaskStructure
+
+#: Simulated seconds after which an unfinished mission fails.
+MAX_SIM_TIME = 120.0
+#: Simulated seconds the world runs on after the tree ends, so that dropped objects come to rest.
+SETTLE_TIME = 0.5
+#: Jitter (m) of the object poses for ``seed``.
+JITTER = 0.01
+
+
+@dataclasses.dataclass(frozen=True)
+class Attempt:
+    """One attempt at a subtask: which, on what object, with which arm, how it ended and when (simulated s)."""
+
+    subtask: str
+    object: str
+    hand: str | None
+    status: str
+    reason: str
+    sim_time: float
+
+
+@dataclasses.dataclass(frozen=True)
+class MissionResult:
+    """What happened.
+
+    Attributes:
+        success: the tree succeeded and every object lies in the box.
+        message: the selector's last word (``"all 3 subtasks done: ..."`` or ``"deadlock: ..."``).
+        attempts: subtask attempts in the order they ended (``sim_time`` from the start of the mission).
+        completed: the objects of the subtasks done, in order.
+        objects_in_box: objects inside the box at the end, judged by their simulated positions.
+        constraint_violations: subtasks done before a predecessor the model requires (``"rusk before soy_milk"``).
+        sim_time_s, wall_time_s: simulated and wall-clock duration of the run.
+        ticks: behaviour-tree ticks.
+        structure: the inferred task structure the tree was built from.
+        events: every skill that ended (lift/drop), in order.
+    """
+
+    success: bool
+    message: str
+    attempts: tuple[Attempt, ...]
+    completed: tuple[str, ...]
+    objects_in_box: tuple[str, ...]
+    constraint_violations: tuple[str, ...]
+    sim_time_s: float
+    wall_time_s: float
+    ticks: int
+    structure: TaskStructure
+    events: tuple[SkillEvent, ...]
+
+    def to_dict(self) -> dict[str, typing.Any]:
+        """The ``--json`` document."""
+        return {
+            "success": self.success,
+            "message": self.message,
+            "attempts": [dataclasses.asdict(a) for a in self.attempts],
+            "completed": list(self.completed),
+            "objects_in_box": list(self.objects_in_box),
+            "constraint_violations": list(self.constraint_violations),
+            "sim_time_s": round(self.sim_time_s, 3),
+            "wall_time_s": round(self.wall_time_s, 3),
+        }
+
+
+def learn(demonstrations: typing.Iterable[Demonstration]) -> TaskStructure:
+    """The task structure inferred from the demonstrations, each weighted by its own weight."""
+    model = TemporalTaskModel()
+    model.update(list(demonstrations))
+    return infer(model)
+
+
+def jitter(scene: Scene, seed: int | None, amount: float = JITTER) -> Scene:
+    """The scene with object poses moved by up to ``amount`` in x and y, or unchanged for ``seed`` None."""
+    return scene if seed is None else scene.jittered(random.Random(seed), amount)
+
+
+class _AttemptTracker:
+    """Turns the selector's records (attempts, done, failures, running) into attempt records, tick by tick."""
+
+    def __init__(self, structure: TaskStructure, start: float):
+        self.start = start
+        self.objects = {s.name: s.name for s in structure.subtasks}
+        self.closed: dict[str, int] = {}
+        self.attempts: list[Attempt] = []
+
+    def update(self, selector, robot: Robot, events: list[SkillEvent]) -> None:
+        for name, started in selector.attempts.items():
+            finished = started - (1 if selector.running == name else 0)
+            while self.closed.get(name, 0) < finished:
+                self.closed[name] = self.closed.get(name, 0) + 1
+                success = name in selector.done and self.closed[name] == finished
+                last = next((e for e in reversed(events) if e.object == self.objects[name]), None)
+                self.attempts.append(
+                    Attempt(name, self.objects[name], last.hand if last else None, "success" if success else "failure",
+                            "" if success else selector.failures.get(name, ""),
+                            round((last.sim_time if last else robot.time) - self.start, 3))
+                )
+
+
+def violations(structure: TaskStructure, done: typing.Sequence[str]) -> list[str]:
+    """Every pair ``b before a`` of the model broken by the order ``done`` (subtask names)."""
+    closure = structure.precedence_graph(closure=True, names=True)
+    position = {n: i for i, n in enumerate(done)}
+    return [
+        f"{a} before {b}"
+        for a, b in closure.edges
+        if b in position and (a not in position or position[a] > position[b])
+    ]
+
+
+def _signature(root: py_trees.behaviour.Behaviour) -> tuple:
+    return tuple((b.name, b.status) for b in root.iterate())
+
+
+def run_mission(
+    scene: Scene,
+    demonstrations: typing.Sequence[Demonstration],
+    *,
+    robot: Robot | None = None,
+    tree_log: str | None = None,
+    on_tick: typing.Callable[[Robot], None] | None = None,
+    on_tree_change: typing.Callable[[py_trees.behaviour.Behaviour], None] | None = None,
+    max_sim_time: float = MAX_SIM_TIME,
+) -> MissionResult:
+    """Learn, infer, build the behaviour tree and tick it until it ends or ``max_sim_time`` passes.
+
+    Args:
+        scene: the scene (already jittered if wanted).
+        demonstrations: the demonstrations to learn from (weights as given in them).
+        robot: a robot already built on a world of ``scene`` (default: a new one).
+        tree_log: a path for the JSON-lines tick log.
+        on_tick: called after every tick (recording, a viewer, a test's ground-truth monitor).
+        on_tree_change: called with the root whenever some node's status changed.
+        max_sim_time: simulated seconds before the mission is given up.
+
+    Raises:
+        bt_nodes.MissingSkillError: when the demonstrations contain actions other than lift and drop.
+    """
+    wall = time.perf_counter()
+    structure = learn(demonstrations)
+    robot = robot or Robot(World(scene))
+    events: list[SkillEvent] = []
+    root = build_tree(structure, skill_library(robot, events), name="clean up")
+    tree = py_trees.trees.BehaviourTree(root)
+    log = TickLogVisitor(tree_log) if tree_log else None
+    if log:
+        tree.add_visitor(log)
+    start, signature, ticks = robot.time, None, 0
+    tracker = _AttemptTracker(structure, start)
+    try:
+        while True:
+            tree.tick()
+            ticks += 1
+            tracker.update(root, robot, events)
+            if on_tick:
+                on_tick(robot)
+            if on_tree_change and _signature(root) != signature:
+                signature = _signature(root)
+                on_tree_change(root)
+            if root.status in (Status.SUCCESS, Status.FAILURE):
+                message = root.feedback_message
+                break
+            if robot.time - start > max_sim_time:
+                message = f"timeout: the mission did not end within {max_sim_time:g} simulated s"
+                root.stop(Status.INVALID)
+                break
+        for _ in range(round(SETTLE_TIME / robot.tick_period)):
+            robot.tick()
+            if on_tick:
+                on_tick(robot)
+    finally:
+        if log:
+            log.close()
+    subtasks = {s.name: s for s in structure.subtasks}
+    done = [n for n in root.done if n in subtasks]
+    in_box = robot.world.objects_in_box()
+    return MissionResult(
+        success=root.status == Status.SUCCESS and set(in_box) == set(scene.names),
+        message=message,
+        attempts=tuple(tracker.attempts),
+        completed=tuple(done),
+        objects_in_box=tuple(in_box),
+        constraint_violations=tuple(violations(structure, done)),
+        sim_time_s=robot.time - start,
+        wall_time_s=time.perf_counter() - wall,
+        ticks=ticks,
+        structure=structure,
+        events=tuple(events),
+    )

@@ -1,0 +1,123 @@
+"""``ttm mission cleanup [--scene FILE] [--demos PATH...] [--seed N] [--record out.mp4|out.gif|DIR]
+[--tree-log run.jsonl] [--viewer] [--json]``: run the clean-up mission on the simulated robot.
+
+Learns the temporal task model from the demonstrations (default: the 9 synthetic and the human one, which
+weighs 9), infers the constraints, builds the behaviour tree and runs it on the MuJoCo robot, headless.
+Prints the tree whenever it changes and a summary (or, with ``--json``, one JSON document). Exit code 0
+when the mission succeeded, 1 when it failed, 2 for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+from tasks.cli import UsageError
+
+MISSIONS = ("cleanup",)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("mission", help="run a mission on the simulated bimanual robot",
+                       description=__doc__.split(":", 1)[1].strip())
+    p.add_argument("mission", choices=MISSIONS, help="the mission to run")
+    p.add_argument("--scene", metavar="FILE", help="scene JSON (default: the paper's clean-up scene)")
+    p.add_argument("--demos", nargs="+", metavar="PATH", help="demonstration files or folders (default: the clean-up demonstrations)")
+    p.add_argument("--seed", type=int, help="jitter the object poses by up to 1 cm with this seed")
+    p.add_argument("--record", metavar="OUT", help="render the run headless: out.gif, out.mp4 or a folder of PNG frames")
+    p.add_argument("--tree-log", metavar="run.jsonl", help="write the behaviour tree's tick log (JSON lines)")
+    p.add_argument("--viewer", action="store_true", help="watch in MuJoCo's passive viewer (needs a display)")
+    p.add_argument("--json", action="store_true", help="print one JSON document instead of trees and a summary")
+    p.set_defaults(run=run)
+
+
+def _viewer(robot):
+    """A tick callback that shows the run in MuJoCo's passive viewer at real time."""
+    import mujoco.viewer
+
+    viewer = mujoco.viewer.launch_passive(robot.model, robot.data)
+    wall0, sim0 = time.perf_counter(), robot.time
+
+    def sync(r) -> None:
+        viewer.sync()
+        ahead = (r.time - sim0) - (time.perf_counter() - wall0)
+        if ahead > 0:
+            time.sleep(ahead)
+
+    return viewer, sync
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.viewer and not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+        raise UsageError("--viewer needs a display and none is set (DISPLAY); use --record to render headless")
+    if not args.viewer:
+        os.environ.setdefault("MUJOCO_GL", "egl")  # read when mujoco is first imported, just below
+
+    from bt_nodes import MissingSkillError
+    from bt_nodes.display import text
+    from robot_sim.robot import Robot
+    from robot_sim.scene import SceneError, load_scene
+    from robot_sim.world import World
+    from tasks.cleanup import DEMONSTRATIONS, SCENE
+    from tasks.cleanup.mission import jitter, run_mission
+    from tasks.cleanup.record import Recorder
+    from ttm.demonstration import load_demonstrations
+    from ttm.errors import InputError
+
+    try:
+        scene = jitter(load_scene(args.scene or SCENE), args.seed)
+    except SceneError as e:
+        raise InputError(str(e)) from None
+    demos = [d for path in (args.demos or [DEMONSTRATIONS]) for d in load_demonstrations(path)]
+    if not demos:
+        raise UsageError(f"--demos {' '.join(args.demos)}: no demonstrations found")
+    recorder = Recorder(args.record) if args.record else None
+    robot = Robot(World(scene))
+    callbacks = [recorder] if recorder else []
+    viewer = None
+    if args.viewer:
+        viewer, sync = _viewer(robot)
+        callbacks.append(sync)
+
+    def on_tick(r) -> None:
+        for c in callbacks:
+            c(r)
+
+    def on_tree_change(root) -> None:
+        print(f"--- t = {robot.time:.2f} s ---\n{text(root)}", flush=True)
+
+    try:
+        result = run_mission(scene, demos, robot=robot, tree_log=args.tree_log, on_tick=on_tick if callbacks else None,
+                             on_tree_change=None if args.json else on_tree_change)
+    except MissingSkillError as e:
+        raise InputError(f"demonstrations: {e}") from None
+    finally:
+        if viewer is not None:
+            viewer.close()
+    written = recorder.write() if recorder else None
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        print(_summary(result))
+        if written:
+            print(f"recorded {len(recorder.frames)} frames to {written}")
+        if args.tree_log:
+            print(f"tick log: {args.tree_log} ({result.ticks} ticks)")
+    return 0 if result.success else 1
+
+
+def _summary(result) -> str:
+    lines = ["", f"mission {'SUCCEEDED' if result.success else 'FAILED'}: {result.message}", "attempts:"]
+    for a in result.attempts:
+        why = f" ({a.reason})" if a.reason else ""
+        lines.append(f"  {a.sim_time:6.2f} s  {a.subtask:<14} {a.hand or '-':<6} {a.status}{why}")
+    lines += [
+        f"completed: {', '.join(result.completed) or 'nothing'}",
+        f"in the box: {', '.join(result.objects_in_box) or 'nothing'}",
+        f"constraint violations: {', '.join(result.constraint_violations) or 'none'}",
+        f"simulated {result.sim_time_s:.2f} s in {result.wall_time_s:.2f} s wall ({result.sim_time_s / max(result.wall_time_s, 1e-9):.1f}x real time)",
+    ]
+    return "\n".join(lines)
