@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import mujoco
 import numpy as np
 
@@ -16,6 +18,15 @@ CONTROL_RATE = 100.0
 ON_TOP_COS = 0.7
 
 
+@dataclass(frozen=True)
+class Grasp:
+    """An object held by one hand: its name, how far (m) the grip site sits above its bottom, its height (m)."""
+
+    object: str
+    depth: float
+    height: float
+
+
 class Robot:
     """What skills may use: the arms, the head camera, touch (contacts) and the box fixture.
 
@@ -26,9 +37,9 @@ class Robot:
 
     Attributes:
         arms: an :class:`ArmController` per side.
-        held: hand -> the object it holds (set by lift, cleared by drop or a slip).
-        grasp_depth: hand -> how far (m) the grip site sits above the bottom of the held object.
+        held: hand -> what it holds (set by lift, cleared by drop or a slip).
         dropped: objects released into the box, in order.
+        piles: height (m) of what was dropped on each spot of the box, by spot index.
     """
 
     def __init__(self, world: World, control_rate: float = CONTROL_RATE, camera: HeadCamera | None = None):
@@ -37,9 +48,9 @@ class Robot:
         self.arms = {side: ArmController(self.model, self.data, world.arms[side]) for side in SIDES}
         self.camera = camera or HeadCamera(self.model)
         self.steps_per_tick = max(1, round(1.0 / (control_rate * self.model.opt.timestep)))
-        self.held: dict[str, str] = {}
-        self.grasp_depth: dict[str, float] = {}
+        self.held: dict[str, Grasp] = {}
         self.dropped: list[str] = []
+        self.piles: dict[int, float] = {}
         self._robot_bodies = frozenset().union(*(a.bodies for a in world.arms.values()))
         self._shoulders = {s: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, s[0] + "_shoulder") for s in SIDES}
 
@@ -107,6 +118,10 @@ class Robot:
     def supported(self, name: str) -> bool:
         """Whether ``name`` touches anything but the robot (it still rests on something)."""
         return any(int(self.model.geom_bodyid[g]) not in self._robot_bodies for g, _ in self._contacts(self._geom(name)))
+
+    def holder(self, name: str) -> str | None:
+        """The hand holding ``name``, or None."""
+        return next((h for h, g in self.held.items() if g.object == name), None)
 
     def free_hands(self) -> list[str]:
         return [s for s in SIDES if s not in self.held]

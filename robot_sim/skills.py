@@ -21,7 +21,7 @@ from robot_sim import ik
 from robot_sim.arm import MAX_OPENING
 from robot_sim.control import top_down
 from robot_sim.perception import Observation
-from robot_sim.robot import Robot
+from robot_sim.robot import Grasp, Robot
 
 NOT_VISIBLE = "not visible"
 UNREACHABLE = "unreachable"
@@ -214,13 +214,13 @@ class Lift(Skill):
         self.rot = top_down(yaw)
         bottom = obs.position[2] - obs.size[2] / 2
         site_z = max(obs.position[2], bottom + PAD_TIP_BELOW_SITE + TIP_CLEARANCE)
-        self.grasp = np.array([obs.position[0], obs.position[1], site_z])
-        self.depth = site_z - bottom
-        self.pregrasp = self.grasp + [0, 0, APPROACH_HEIGHT]
-        self.lifted = self.grasp + [0, 0, LIFT_HEIGHT]
+        self.grasp_pos = np.array([obs.position[0], obs.position[1], site_z])
+        self.grip = Grasp(self.object, site_z - bottom, float(obs.size[2]))
+        self.pregrasp = self.grasp_pos + [0, 0, APPROACH_HEIGHT]
+        self.lifted = self.grasp_pos + [0, 0, LIFT_HEIGHT]
         for hand in hands:
             self.hand = hand
-            if self._reachable((self.pregrasp, self.rot), (self.grasp, self.rot), (self.lifted, self.rot)):
+            if self._reachable((self.pregrasp, self.rot), (self.grasp_pos, self.rot), (self.lifted, self.rot)):
                 break
         else:
             self._fail(UNREACHABLE)
@@ -232,7 +232,7 @@ class Lift(Skill):
 
     def _approach(self) -> None:
         if self._arrived():
-            self.robot.arms[self.hand].move_to(self.grasp, self.rot, speed=0.15)
+            self.robot.arms[self.hand].move_to(self.grasp_pos, self.rot, speed=0.15)
             self._enter("descend")
 
     def _descend(self) -> None:
@@ -259,8 +259,7 @@ class Lift(Skill):
             if self.robot.supported(self.object):
                 self._fail(SLIPPED)  # the fingers slid along it and it never left its support
                 return
-            self.robot.held[self.hand] = self.object
-            self.robot.grasp_depth[self.hand] = self.depth
+            self.robot.held[self.hand] = self.grip
             self._succeed()
 
 
@@ -278,18 +277,18 @@ class Drop(Skill):
     def _step(self, now: float) -> None:
         getattr(self, "_" + self.phase)()
 
-    def drop_spot(self) -> np.ndarray:
-        """Where the object's centre goes: the next spot along the box's longer inner side."""
+    def drop_spot(self) -> tuple[int, np.ndarray]:
+        """The spot along the box's longer inner side with the lowest pile, and its centre at rim height."""
         box, table = self.robot.world.scene.box, self.robot.world.scene.table
         long_axis = 0 if box.inner_size[0] >= box.inner_size[1] else 1
         slots = max(1, int(box.inner_size[long_axis] // DROP_SPACING))
-        i = len(self.robot.dropped) % slots
+        i = min(range(slots), key=lambda k: (self.robot.piles.get(k, 0.0), k))
         spot = np.array([box.centre[0], box.centre[1], table.height + box.height])
         spot[long_axis] += (i - (slots - 1) / 2) * DROP_SPACING
-        return spot
+        return i, spot
 
     def _start(self) -> None:
-        holder = next((h for h, o in self.robot.held.items() if o == self.object), None)
+        holder = self.robot.holder(self.object)
         if holder is None or (self.hand is not None and holder != self.hand):
             self._fail(NOT_HELD)
             return
@@ -299,8 +298,9 @@ class Drop(Skill):
             self._lost()
             return
         pos, self.rot = arm.commanded_pose()
-        spot = self.drop_spot()
-        release_z = spot[2] + RIM_CLEARANCE + self.robot.grasp_depth[self.hand]
+        self.spot, spot = self.drop_spot()
+        self.grip = self.robot.held[self.hand]
+        release_z = spot[2] + RIM_CLEARANCE + self.grip.depth
         self.over = np.array([spot[0], spot[1], max(release_z, pos[2])])
         self.release = np.array([spot[0], spot[1], release_z])
         if not self._reachable((self.over, self.rot), (self.release, self.rot)):
@@ -343,6 +343,7 @@ class Drop(Skill):
             self._fail(MISSED_BOX)
             return
         self.robot.dropped.append(self.object)
+        self.robot.piles[self.spot] = self.robot.piles.get(self.spot, 0.0) + self.grip.height
         arm = self.robot.arms[self.hand]
         ik.forward(self.robot.model, arm.scratch, arm.arm, arm.arm.rest)
         arm.move_to(arm.scratch.site_xpos[arm.arm.site].copy(), arm.scratch.site_xmat[arm.arm.site].reshape(3, 3).copy())
