@@ -82,6 +82,7 @@ class _Compiled:
         rank: per child, its position in the most often demonstrated order (TaskStructure only).
         alias: subtask id -> child name, so an ``order`` may name subtasks by id.
         external: constraint nodes that name no child.
+        position: child name -> its index among the children.
     """
 
     names: tuple[str, ...]
@@ -89,6 +90,7 @@ class _Compiled:
     rank: dict[str, int]
     alias: dict[str, str]
     external: frozenset[str]
+    position: dict[str, int]
 
 
 def _compile(graph: nx.DiGraph, names: tuple[str, ...], rank: dict[str, int], alias: dict[str, str]) -> _Compiled:
@@ -102,7 +104,8 @@ def _compile(graph: nx.DiGraph, names: tuple[str, ...], rank: dict[str, int], al
             before[n] = frozenset(ancestors | {n}) if n in on_cycle else frozenset(ancestors)
         else:
             before[n] = frozenset()
-    return _Compiled(names, before, rank, alias, frozenset(set(graph.nodes) - present))
+    position = {n: i for i, n in enumerate(names)}
+    return _Compiled(names, before, rank, alias, frozenset(set(graph.nodes) - present), position)
 
 
 def _structure_graph(structure: TaskStructure, names: tuple[str, ...]) -> tuple[nx.DiGraph, dict[str, int], dict[str, str]]:
@@ -264,14 +267,16 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
     def _constraints(self) -> _Compiled:
         """Read the constraints (calling a callable) and compile them, reusing the last compilation."""
         source = self.constraints() if callable(self.constraints) else self.constraints
-        names = tuple(c.name for c in self.children)
+        names = tuple([c.name for c in self.children])
         if isinstance(source, TaskStructure):
             key: typing.Any = (id(source), names)
             if key == self._cache_key and source is self._cache_source:
                 return self._compiled
             graph, rank, alias = _structure_graph(source, names)
         elif isinstance(source, nx.DiGraph):
-            key = (frozenset(source.edges), frozenset(source.nodes), names)
+            # a graph may be edited in place: key it by its adjacency (networkx's own dict, read only)
+            adjacency = source._succ
+            key = (tuple(adjacency), tuple(map(tuple, adjacency.values())), names)
             if key == self._cache_key:
                 return self._compiled
             graph, rank, alias = source, {}, {}
@@ -302,12 +307,10 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
 
     def _free(self, compiled: _Compiled) -> list[str]:
         """Pending children with attempts left whose predecessors are all done."""
-        pending = {n for n in compiled.names if n not in self._done_set}
-        limit = self.retries
-        return [
-            n for n in compiled.names
-            if n in pending and self._attempts.get(n, 0) < limit and compiled.before[n].isdisjoint(pending)
-        ]
+        done, attempts, before, limit = self._done_set, self._attempts, compiled.before, self.retries
+        pending = [n for n in compiled.names if n not in done]
+        blocking = set(pending)
+        return [n for n in pending if attempts.get(n, 0) < limit and before[n].isdisjoint(blocking)]
 
     def _candidates(self, compiled: _Compiled, exclude: set[str]) -> list[str]:
         """Admissible children by preference; if none, the deferred ones to retry directly."""
@@ -343,8 +346,7 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
                 candidates = self._candidates(self._constraints(), exclude=ticked)
                 if not candidates:
                     break
-                by_name = {c.name: c for c in self.children}
-                child = by_name[candidates[0]]
+                child = self.children[self._compiled.position[candidates[0]]]
                 self._attempts[child.name] = self._attempts.get(child.name, 0) + 1
                 self._running = child.name
                 changed = True
