@@ -1,0 +1,48 @@
+"""Evaluation benchmark: the paper's 100-scenario motor disassembly evaluation (216 demonstrations each,
+inference after every addition: 21,600 inferences per method), target under 60 s on 2 cores.
+
+:func:`ttm.evaluation.evaluate` runs the scenarios in processes, one per core (``fork``: the prepared
+demonstrations and per-demonstration relation counts are shared, not copied).
+
+On a cluster the same evaluation spreads with an existing engine, because scenarios are independent and
+fully determined by ``(dataset, noise, seed, k)`` (the order of scenario k comes from
+``default_rng([seed, k])``), so results do not depend on where they run. With Ray: ``ref =
+ray.put((demos, obs, truth))`` broadcasts the prepared data once through the object store; a ``@ray.remote``
+function runs :func:`ttm.evaluation.run_scenario` for a batch of about ten scenario orders (one scenario is
+~0.25 s, so batches amortise the scheduling cost) and returns its small (3 x 3 x 216) score arrays;
+``ray.get`` on all batches and the same aggregation as :func:`ttm.evaluation.evaluate` (means, standard
+deviations, correct fractions; a streaming sum / sum of squares would avoid holding every result) finish it.
+With Dask: ``client.scatter(data, broadcast=True)``, ``client.map`` over the batches, ``client.gather``.
+Sweeps (datasets x noise levels x inference parameters) become one flat task list for the same scheduler.
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import time
+
+from benchmarks import Row
+from ttm.evaluation import evaluate, load_dataset
+
+MOTOR = pathlib.Path(__file__).parents[1] / "tasks" / "motor_disassembly"
+
+
+def run(quick: bool = False) -> list[Row]:
+    """Time the motor disassembly evaluation (100 scenarios; 20 with ``quick``) on all cores."""
+    dataset = load_dataset(MOTOR)
+    scenarios = 20 if quick else 100
+    workers = os.cpu_count() or 1
+    t0 = time.perf_counter()
+    ev = evaluate(dataset, scenarios=scenarios, seed=0, workers=workers)
+    wall = time.perf_counter() - t0
+    steps = scenarios * len(dataset.demonstrations)
+    full = scenarios == 100
+    ttm = ev.at("ttm", 10)
+    return [
+        Row(f"motor_disassembly eval, {scenarios} scenarios x 216 demos, {workers} processes", f"{wall:.1f} s",
+            "< 60 s on 2 cores" if full else "", (wall < 60) if full else None),
+        Row("per step (add + 3 methods' inference and scoring)", f"{wall / steps * 1e3 * workers:.2f} ms per core"),
+        Row("ttm at 10 demos: recall / scenarios correct", f"{ttm['recall_mean']:.3f} / {ttm['correct_fraction']:.0%}",
+            ">= 0.99 / >= 80%", ttm["recall_mean"] >= 0.99 and ttm["correct_fraction"] >= 0.8),
+    ]
