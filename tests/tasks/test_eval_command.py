@@ -1,12 +1,14 @@
 """``ttm eval``: JSON as issue 3 §4 specifies, a PNG, a progress bar on stderr, one-line errors with exit 2."""
 
 import json
+import pathlib
 
 import pytest
 
 from tasks.cli import main
 
 PNG = b"\x89PNG\r\n\x1a\n"
+ROOT = pathlib.Path(__file__).parents[2]
 
 
 def test_eval_writes_json_and_plot(tmp_path, capsys):
@@ -27,7 +29,7 @@ def test_eval_writes_json_and_plot(tmp_path, capsys):
 
 def test_eval_of_a_folder_with_noise_and_two_datasets(tmp_path, capsys):
     out = tmp_path / "both.json"
-    rc = main(["eval", "tasks/muesli", "motor_disassembly", "--scenarios", "2", "--noise", "jitter=0.02,errors=0.05",
+    rc = main(["eval", str(ROOT / "tasks" / "muesli"), "motor_disassembly", "--scenarios", "2", "--noise", "jitter=0.02,errors=0.05",
                "--json", str(out), "--quiet", "--workers", "1"])
     assert rc == 0
     docs = json.loads(out.read_text())
@@ -41,7 +43,7 @@ def test_eval_of_a_folder_with_noise_and_two_datasets(tmp_path, capsys):
     (["eval", "muesli", "--scenarios", "0"], "--scenarios must be >= 1"),
     (["eval", "muesli", "--json", "/no/such/folder/x.json"], "folder does not exist"),
     (["eval", "muesli", "--dominance", "2"], "dominance"),
-    (["eval", "tasks/cleanup"], "ground_truth.json"),
+    (["eval", str(ROOT / "tasks" / "cleanup")], "ground_truth.json"),
 ])
 def test_bad_input_exits_2_with_one_line(argv, message, capsys):
     assert main(argv) == 2
