@@ -98,11 +98,15 @@ class Thread(py_trees.composites.Sequence):
         name: the behaviour name.
         slot: the hand slot its skills were built with.
         actions: the skill behaviours, in order.
+
+    Attributes:
+        hands: 1, the arms it needs (read by a selector running subtasks concurrently).
     """
 
     def __init__(self, name: str, slot: HandSlot, actions: typing.Sequence[py_trees.behaviour.Behaviour]):
         super().__init__(name=name, memory=True, children=[AcquireHand(slot), *actions])
         self.slot = slot
+        self.hands = 1
         self._table = _hand_table(self)
 
     def terminate(self, new_status: Status) -> None:

@@ -14,6 +14,9 @@ bars, then the rusk). :class:`AdmissibleSubtaskSelector` is that loop as a compo
   path) and the next admissible child is tried in the same tick; when nothing else is admissible,
   deferred children are retried directly, on the next tick (a child is ticked at most once per tick);
 * each child has ``retries`` attempts in all;
+* optionally (beyond the paper), ``max_concurrent`` children run at once when the arms they declare
+  (their ``hands`` attribute, see :func:`hands_needed`) are free: two unimanual subtasks, one per arm.
+  A deferred child is retried directly only when no child runs;
 * the selector succeeds when every child is done, and fails with a message starting with
   ``"deadlock"`` when pending children remain but none can run: for example
   ``"deadlock: cereal_bars failed 3 times (not visible); rusk waits for soy_milk"``.
@@ -37,7 +40,7 @@ done       list of child names, in the order they succeeded
 deferred   dict child name -> reason, the children waiting for the world to change
 attempts   dict child name -> attempts started
 failures   dict child name -> reason of its last failure
-running    the name of the running child, or None
+running    list of the running children's names (one, or up to ``max_concurrent``)
 ========== =================================================================
 
 The same records are properties of the selector (:attr:`~AdmissibleSubtaskSelector.done`, ...).
@@ -125,6 +128,12 @@ def _plural(n: int, word: str) -> str:
     return f"{n} {word}" if n == 1 else f"{n} {word}s"
 
 
+def hands_needed(behaviour: py_trees.behaviour.Behaviour, every: int) -> int:
+    """The arms a child declares in its ``hands`` attribute; a child that declares none needs ``every`` arm."""
+    hands = getattr(behaviour, "hands", None)
+    return hands if isinstance(hands, int) and not isinstance(hands, bool) else every
+
+
 def failure_reason(behaviour: py_trees.behaviour.Behaviour) -> str:
     """Why ``behaviour`` failed: the first feedback message along its current path, from the top down."""
     node: py_trees.behaviour.Behaviour | None = behaviour
@@ -155,6 +164,9 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
             then the child name.
         retries: attempts each child gets in all (>= 1).
         namespace: the blackboard namespace of the records (default :func:`default_namespace`).
+        max_concurrent: how many children may run at once (beyond the paper; default 1). With more
+            than one, a child starts only when the arms it declares (:func:`hands_needed`) are free.
+        hands: the robot's arms, shared by concurrent children.
 
     Raises:
         ValueError: for duplicate child names, ``retries < 1``, or static constraints naming a subtask
@@ -170,6 +182,8 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
         order: Order | None = None,
         retries: int = 3,
         namespace: str | None = None,
+        max_concurrent: int = 1,
+        hands: int = 2,
     ):
         super().__init__(name=name, memory=True, children=children)
         if isinstance(retries, bool) or not isinstance(retries, int) or retries < 1:
@@ -177,6 +191,10 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
         self.constraints = constraints
         self.order = order
         self.retries = retries
+        if isinstance(max_concurrent, bool) or not isinstance(max_concurrent, int) or max_concurrent < 1:
+            raise ValueError(f"{name}: max_concurrent must be an integer >= 1, got {max_concurrent!r}")
+        self.max_concurrent = max_concurrent
+        self.hands = hands
         self.namespace = namespace or default_namespace(name)
         self._blackboard = self.attach_blackboard_client(name=name, namespace=self.namespace)
         for key in RECORD_KEYS:
@@ -219,9 +237,9 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
         return dict(self._failures)
 
     @property
-    def running(self) -> str | None:
-        """The name of the running child, or None."""
-        return self._running
+    def running(self) -> tuple[str, ...]:
+        """The names of the running children (at most ``max_concurrent``), in the order they started."""
+        return tuple(c.name for c in self._active)
 
     def exhausted(self) -> tuple[str, ...]:
         """Children that are not done and have spent all their attempts."""
@@ -241,7 +259,7 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
 
     def admissible(self) -> list[str]:
         """The children that could be chosen now, in order of preference (reads the constraints)."""
-        return self._candidates(self._constraints(), exclude=set())
+        return self._candidates(self._constraints(), exclude=set(self.running))
 
     def _reset_records(self) -> None:
         self._done: list[str] = []
@@ -249,7 +267,7 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
         self._deferred: dict[str, str] = {}
         self._attempts: dict[str, int] = {}
         self._failures: dict[str, str] = {}
-        self._running = None
+        self._active: list[py_trees.behaviour.Behaviour] = []
         self._publish()
 
     def _publish(self) -> None:
@@ -258,7 +276,7 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
         bb.set("deferred", dict(self._deferred))
         bb.set("attempts", dict(self._attempts))
         bb.set("failures", dict(self._failures))
-        bb.set("running", self._running)
+        bb.set("running", [c.name for c in self._active])
 
     # ------------------------------------------------------------------------------------------
     # Constraints and choice
@@ -312,10 +330,10 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
         blocking = set(pending)
         return [n for n in pending if attempts.get(n, 0) < limit and before[n].isdisjoint(blocking)]
 
-    def _candidates(self, compiled: _Compiled, exclude: set[str]) -> list[str]:
-        """Admissible children by preference; if none, the deferred ones to retry directly."""
+    def _candidates(self, compiled: _Compiled, exclude: set[str], retry: bool = True) -> list[str]:
+        """Admissible children by preference; if none (and ``retry``), the deferred ones to retry directly."""
         free = [n for n in self._free(compiled) if n not in exclude]
-        chosen = [n for n in free if n not in self._deferred] or free
+        chosen = [n for n in free if n not in self._deferred] or (free if retry else [])
         return sorted(chosen, key=self._sort_key(compiled))
 
     # ------------------------------------------------------------------------------------------
@@ -323,7 +341,7 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
     # ------------------------------------------------------------------------------------------
 
     def tick(self) -> typing.Iterator[py_trees.behaviour.Behaviour]:
-        """Tick the running child, or choose admissible children until one runs or none is left.
+        """Tick the running children, then choose admissible ones until enough run or none is left.
 
         Yields:
             the behaviours ticked, this one last.
@@ -336,31 +354,25 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
             self.current_child = None
             self._reset_records()
             self.initialise()
-        child = self.current_child
-        if child is not None and (child.status != Status.RUNNING or child.parent is not self):
-            child = None
+        queue = [c for c in self._active if c.status == Status.RUNNING and c.parent is self]
+        changed = len(queue) != len(self._active)
+        self._active = []
         ticked: set[str] = set()
-        changed = False
         while True:
-            if child is None:
-                candidates = self._candidates(self._constraints(), exclude=ticked)
-                if not candidates:
+            if queue:
+                child = queue.pop(0)
+            else:
+                child = self._choose(ticked)
+                if child is None:
                     break
-                child = self.children[self._compiled.position[candidates[0]]]
                 self._attempts[child.name] = self._attempts.get(child.name, 0) + 1
-                self._running = child.name
                 changed = True
             self.current_child = child
             ticked.add(child.name)
             yield from child.tick()
             if child.status == Status.RUNNING:
-                self.status = Status.RUNNING
-                self.feedback_message = self._running_message(child.name)
-                if changed:
-                    self._publish()
-                yield self
-                return
-            self._running = None
+                self._active.append(child)
+                continue
             changed = True
             if child.status == Status.SUCCESS:
                 self._done.append(child.name)
@@ -370,10 +382,27 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
                 reason = failure_reason(child)
                 self._deferred[child.name] = reason
                 self._failures[child.name] = reason
-            child = None
-        self._finish(ticked)
-        self._publish()
+        if self._active:
+            self.current_child = self._active[0]
+            self.status = Status.RUNNING
+            self.feedback_message = self._running_message()
+        else:
+            self._finish(ticked)
+        if changed:
+            self._publish()
         yield self
+
+    def _choose(self, ticked: set[str]) -> py_trees.behaviour.Behaviour | None:
+        """The next child to start in this tick, if one may start and fits the free hands."""
+        if len(self._active) >= self.max_concurrent:
+            return None
+        # while a child runs, a deferred one waits for it: its success may be what makes the retry work
+        candidates = self._candidates(self._constraints(), exclude=ticked, retry=not self._active)
+        if self.max_concurrent > 1:
+            free = self.hands - sum(hands_needed(c, self.hands) for c in self._active)
+            by_name = {c.name: c for c in self.children}
+            candidates = [n for n in candidates if hands_needed(by_name[n], self.hands) <= free]
+        return self.children[self._compiled.position[candidates[0]]] if candidates else None
 
     def _finish(self, ticked: set[str]) -> None:
         """Settle the status when no child runs and none can be started in this tick."""
@@ -393,10 +422,11 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
         self.feedback_message = self._deadlock_message(compiled)
         self.stop(Status.FAILURE)
 
-    def _running_message(self, name: str) -> str:
+    def _running_message(self) -> str:
+        running = f"{' and '.join(c.name for c in self._active)} running"
         if not self._deferred:
-            return f"{name} running"
-        return f"{name} running; deferred: " + ", ".join(f"{n} ({r})" for n, r in self._deferred.items())
+            return running
+        return f"{running}; deferred: " + ", ".join(f"{n} ({r})" for n, r in self._deferred.items())
 
     def _deadlock_message(self, compiled: _Compiled) -> str:
         key = self._sort_key(compiled)
@@ -421,7 +451,7 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
         Args:
             new_status: the status this selector transitions to.
         """
-        if new_status == Status.INVALID and self._running is not None:
-            self._running = None
+        if new_status == Status.INVALID and self._active:
+            self._active = []
             self._publish()
         super().stop(new_status)

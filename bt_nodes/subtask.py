@@ -115,6 +115,7 @@ def build_tree(
     order: Order | None = None,
     retries: int = 3,
     arms: typing.Sequence[str] = DEFAULT_ARMS,
+    max_concurrent: int = 1,
 ) -> AdmissibleSubtaskSelector:
     """The task as a tree: an :class:`AdmissibleSubtaskSelector` over one subtree per subtask.
 
@@ -130,6 +131,7 @@ def build_tree(
         order: the selector's preference (default: the most often demonstrated order).
         retries: attempts per subtask.
         arms: the robot's arms, in order of preference.
+        max_concurrent: subtasks that may run at once (2: two unimanual subtasks, one per arm).
 
     Raises:
         MissingSkillError: naming every action without a skill.
@@ -137,5 +139,6 @@ def build_tree(
     check_skills(structure, skills)
     children = [subtask_tree(s, skills, arms) for s in structure.subtasks]
     return AdmissibleSubtaskSelector(
-        name, structure if constraints is None else constraints, children, order=order, retries=retries
+        name, structure if constraints is None else constraints, children, order=order, retries=retries,
+        max_concurrent=max_concurrent, hands=len(arms),
     )

@@ -180,11 +180,15 @@ class SubtaskParallel(py_trees.composites.Parallel):
         name: the subtask name.
         threads: one behaviour per thread.
         synchroniser: the one its gates share; it is reset whenever the subtask starts again.
+
+    Attributes:
+        hands: the arms it needs, one per thread.
     """
 
     def __init__(self, name: str, threads: typing.Sequence[py_trees.behaviour.Behaviour], synchroniser: Synchroniser):
         super().__init__(name=name, policy=py_trees.common.ParallelPolicy.SuccessOnAll(synchronise=True), children=threads)
         self.synchroniser = synchroniser
+        self.hands = len(threads)
 
     def tick(self) -> typing.Iterator[py_trees.behaviour.Behaviour]:
         """Advance the subtask's clock, then tick the threads like a Parallel.

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import networkx as nx
 import py_trees
+from hypothesis import strategies as st
 from py_trees.common import Status
 
 from ttm.allen import Relation
@@ -159,3 +160,33 @@ def chain(*names: str) -> nx.DiGraph:
     g.add_nodes_from(names)
     g.add_edges_from(zip(names, names[1:]))
     return g
+
+
+def bimanual(relation: Relation) -> Subtask:
+    """Left thread: hold bowl; right thread: lift milk, pour milk; ``hold bowl <relation> pour milk``."""
+    return Subtask(
+        id="S1", name="milk", actions=("hold bowl", "lift milk", "pour milk"),
+        threads=(("hold bowl",), ("lift milk", "pour milk")), kind="bimanual",
+        relations=(FixedRelation("lift milk", Relation.MEETS, "pour milk"), FixedRelation("hold bowl", relation, "pour milk")),
+    )
+
+
+@st.composite
+def dags(draw, min_size=1, max_size=7):
+    """A random DAG whose topological order is unrelated to the (default) name order."""
+    n = draw(st.integers(min_size, max_size))
+    names = draw(st.permutations([f"c{i}" for i in range(n)]))
+    g = nx.DiGraph()
+    g.add_nodes_from(names)
+    for i in range(n):
+        for j in range(i + 1, n):
+            if draw(st.booleans()):
+                g.add_edge(names[i], names[j])
+    return g
+
+
+def assert_respects(graph, order):
+    position = {n: i for i, n in enumerate(order)}
+    for a, b in graph.edges:
+        if b in position:
+            assert a in position and position[a] < position[b], f"{b} succeeded before {a}"

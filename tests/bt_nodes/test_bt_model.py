@@ -51,7 +51,7 @@ def test_a_forbid_mid_run_changes_the_next_choice():
     root = build_tree(infer(model), world.skills(), name="clean up", constraints=lambda: infer(model))
     world.tick = 1
     root.tick_once()
-    assert root.running == "soy_milk" and root.deferred == {"cereal_bars": "not visible"}
+    assert root.running == ("soy_milk",) and root.deferred == {"cereal_bars": "not visible"}
     for a in ("lift", "drop"):
         for b in ("lift", "drop"):
             model.forbid(f"{a} cereal_bars", "before", f"{b} rusk")

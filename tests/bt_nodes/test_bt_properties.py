@@ -6,25 +6,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from py_trees.common import Status
 
-from bt_fakes import Leaf, World, lift_drop
+from bt_fakes import Leaf, World, assert_respects, dags, lift_drop
 from bt_nodes import AdmissibleSubtaskSelector, build_tree
 from ttm.structure import TaskStructure
 
 RETRIES = 3
-
-
-@st.composite
-def dags(draw, min_size=1, max_size=7):
-    """A random DAG whose topological order is unrelated to the (default) name order."""
-    n = draw(st.integers(min_size, max_size))
-    names = draw(st.permutations([f"c{i}" for i in range(n)]))
-    g = nx.DiGraph()
-    g.add_nodes_from(names)
-    for i in range(n):
-        for j in range(i + 1, n):
-            if draw(st.booleans()):
-                g.add_edge(names[i], names[j])
-    return g
 
 
 def run(sel, limit):
@@ -33,13 +19,6 @@ def run(sel, limit):
         if sel.status != Status.RUNNING:
             return n
     raise AssertionError(f"still running after {limit} ticks")
-
-
-def assert_respects(graph, order):
-    position = {n: i for i, n in enumerate(order)}
-    for a, b in graph.edges:
-        if b in position:
-            assert a in position and position[a] < position[b], f"{b} succeeded before {a}"
 
 
 @settings(max_examples=150, deadline=None)

@@ -23,7 +23,7 @@ def test_choose_by_demonstrated_order_and_tick_in_the_same_tick():
     sel = AdmissibleSubtaskSelector("task", cleanup_structure(), leaves(log, rusk=(2, 0), soy_milk=(2, 0), cereal_bars=(2, 0)))
     sel.tick_once()
     assert sel.status == Status.RUNNING
-    assert sel.running == "cereal_bars" and sel.current_child.name == "cereal_bars"
+    assert sel.running == ("cereal_bars",) and sel.current_child.name == "cereal_bars"
     assert sel.attempts == {"cereal_bars": 1}
     tick_until_done(sel)
     assert successes(log) == ["cereal_bars", "soy_milk", "rusk"]
@@ -37,10 +37,10 @@ def test_failure_defers_and_tries_the_next_admissible_child_in_the_same_tick():
     sel = AdmissibleSubtaskSelector("task", cleanup_structure(), kids)
     sel.tick_once()
     assert log == [("fail", "cereal_bars")]
-    assert sel.running == "soy_milk" and sel.deferred == {"cereal_bars": "not visible"}
+    assert sel.running == ("soy_milk",) and sel.deferred == {"cereal_bars": "not visible"}
     assert sel.feedback_message == "soy_milk running; deferred: cereal_bars (not visible)"
     sel.tick_once()  # soy milk succeeds: cereal bars admissible again and preferred to rusk
-    assert successes(log) == ["soy_milk", "cereal_bars"] and sel.deferred == {} and sel.running == "rusk"
+    assert successes(log) == ["soy_milk", "cereal_bars"] and sel.deferred == {} and sel.running == ("rusk",)
     tick_until_done(sel)
     assert successes(log) == ["soy_milk", "cereal_bars", "rusk"]
     assert sel.attempts == {"cereal_bars": 2, "soy_milk": 1, "rusk": 1}
@@ -98,13 +98,13 @@ def test_running_child_is_not_preempted_and_a_constraint_change_changes_the_next
 
     sel = AdmissibleSubtaskSelector("task", constraints, leaves(log, a=(3, 0), b=(2, 0), c=(2, 0)))
     sel.tick_once()
-    assert sel.running == "a"
+    assert sel.running == ("a",)
     graph["now"] = chain("b", "c", "a")  # a must now come last, but it runs: no preemption
     before = len(calls)
     sel.tick_once()
-    assert sel.running == "a" and len(calls) == before  # a running child needs no new choice
+    assert sel.running == ("a",) and len(calls) == before  # a running child needs no new choice
     sel.tick_once()  # a succeeds; the old constraints would pick c, the new ones b
-    assert successes(log) == ["a"] and sel.running == "b"
+    assert successes(log) == ["a"] and sel.running == ("b",)
     tick_until_done(sel)
     assert successes(log) == ["a", "b", "c"]
 
@@ -137,13 +137,13 @@ def test_records_on_the_blackboard():
     assert sel.namespace == "/admissible/my_task"
     sel.tick_once()
     bb = py_trees.blackboard.Blackboard
-    assert bb.get("/admissible/my_task/running") == "soy_milk"
+    assert bb.get("/admissible/my_task/running") == ["soy_milk"]
     assert bb.get("/admissible/my_task/deferred") == {"cereal_bars": "not visible"}
     assert bb.get("/admissible/my_task/attempts") == {"cereal_bars": 1, "soy_milk": 1}
     tick_until_done(sel)
     assert bb.get("/admissible/my_task/done") == ["soy_milk", "cereal_bars", "rusk"]
     assert bb.get("/admissible/my_task/failures") == {"cereal_bars": "not visible"}
-    assert bb.get("/admissible/my_task/running") is None
+    assert bb.get("/admissible/my_task/running") == []
 
 
 def test_halting_stops_the_running_child_and_a_new_run_starts_fresh():
@@ -153,12 +153,12 @@ def test_halting_stops_the_running_child_and_a_new_run_starts_fresh():
     sel.tick_once()
     sel.stop(Status.INVALID)
     assert kids[0].terminated[-1] == Status.INVALID and kids[0].status == Status.INVALID
-    assert sel.running is None and sel.current_child is None
+    assert sel.running == () and sel.current_child is None
     sel.tick_once()
     assert sel.attempts == {"cereal_bars": 1} and kids[0].attempt == 2
     tick_until_done(sel)
     sel.tick_once()  # ticking a finished selector starts a new run
-    assert sel.done == () and sel.running == "cereal_bars"
+    assert sel.done == () and sel.running == ("cereal_bars",)
 
 
 def test_stop_on_terminal_states_calls_terminate():

@@ -4,10 +4,10 @@ import py_trees
 import pytest
 from py_trees.common import Status
 
-from bt_fakes import World, cleanup_structure, cleanup_world, lift_drop, tick_until_done
+from bt_fakes import World, bimanual, cleanup_structure, cleanup_world, lift_drop, tick_until_done
 from bt_nodes import MissingSkillError, SubtaskParallel, Thread, build_tree, subtask_tree
 from ttm.allen import Relation
-from ttm.structure import FixedRelation, Subtask, TaskStructure
+from ttm.structure import Subtask, TaskStructure
 
 
 def test_paper_cleanup_cereal_bars_not_visible_then_soy_milk_cereal_bars_rusk():
@@ -66,15 +66,6 @@ def test_a_missing_skill_is_an_error_at_build_time_naming_every_action():
 def test_a_skill_that_returns_no_behaviour_is_a_type_error():
     with pytest.raises(TypeError, match="the skill for 'lift' returned NoneType for 'lift rusk'"):
         subtask_tree(lift_drop("S1", "rusk"), {"lift": lambda a, o, h: None, "drop": lambda a, o, h: None})
-
-
-def bimanual(relation: Relation) -> Subtask:
-    """Left thread: hold bowl; right thread: lift milk, pour milk; ``hold bowl <relation> pour milk``."""
-    return Subtask(
-        id="S1", name="milk", actions=("hold bowl", "lift milk", "pour milk"),
-        threads=(("hold bowl",), ("lift milk", "pour milk")), kind="bimanual",
-        relations=(FixedRelation("lift milk", Relation.MEETS, "pour milk"), FixedRelation("hold bowl", relation, "pour milk")),
-    )
 
 
 def run_subtask(subtask: Subtask, **durations: int) -> tuple[World, py_trees.behaviour.Behaviour, dict[str, int]]:
@@ -216,7 +207,7 @@ def test_embedded_below_a_higher_priority_branch_it_is_halted_and_later_starts_a
     for n in range(1, 4):
         world.tick = n
         root.tick_once()
-    assert selector.running == "soy_milk"
+    assert selector.running == ("soy_milk",)
     alarm["on"] = True
     world.tick = 4
     root.tick_once()
