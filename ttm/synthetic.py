@@ -227,16 +227,18 @@ def _parse_spec(d: Any, where: str) -> TaskSpec:
     if not isinstance(d, dict) or d.get("format") != SPEC_FORMAT:
         got = d.get("format") if isinstance(d, dict) else type(d).__name__
         raise SpecError(f"not a {SPEC_FORMAT} document (format: {got!r})")
-    hands = tuple(d.get("hands", ("left", "right")))
+    hands = _names(d.get("hands", ["left", "right"]), "hands")
     subtasks = []
     for i, s in enumerate(d["subtasks"]):
-        sname = s["name"]
+        sname = _name(s["name"], f"subtask {i}: name")
         actions = []
         for j, a in enumerate(s["actions"]):
             aw = f"subtask {sname!r}, action {j}"
-            actions.append(
-                ActionSpec(a["verb"], a.get("object"), tuple(a.get("hands", hands)), TimeSpec.from_json(a["duration"], aw))
-            )
+            obj = a.get("object")
+            actions.append(ActionSpec(
+                _name(a["verb"], f"{aw}: verb"), None if obj is None else _name(obj, f"{aw}: object"),
+                _names(a["hands"], f"{aw}: hands") if "hands" in a else hands, TimeSpec.from_json(a["duration"], aw),
+            ))
         constraints = []
         for j, c in enumerate(s.get("constraints", ())):
             try:
@@ -254,6 +256,18 @@ def _parse_spec(d: Any, where: str) -> TaskSpec:
     if "pause" in d:
         kwargs["pause"] = TimeSpec.from_json(d["pause"], "pause")
     return TaskSpec(d["name"], hands, tuple(subtasks), tuple(precedence), **kwargs)
+
+
+def _name(value: Any, where: str) -> str:
+    if not isinstance(value, str) or not value.strip() or " " in value.strip():
+        raise SpecError(f"{where} must be a name without spaces, got {value!r}")
+    return value.strip()
+
+
+def _names(value: Any, where: str) -> tuple[str, ...]:
+    if not isinstance(value, list):
+        raise SpecError(f"{where} must be a list of names, got {value!r}")
+    return tuple(_name(v, where) for v in value)
 
 
 def load_spec(path: str | pathlib.Path) -> TaskSpec:

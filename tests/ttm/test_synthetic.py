@@ -184,6 +184,9 @@ def test_one_hand_cannot_do_two_concurrent_threads():
         (lambda d: d["subtasks"][0]["actions"][0].update(duration=[3, 1]), "ends before it starts"),
         (lambda d: d.update(precedence=[{"from": "pour", "relation": "meets", "to": "clear"}]), "'before' only"),
         (lambda d: d.update(sync=0.5), "sync < margin < clearance"),
+        (lambda d: d.update(hands="left"), "hands must be a list"),
+        (lambda d: d["subtasks"][0]["actions"][0].update(verb="pick up"), "verb must be a name"),
+        (lambda d: d["subtasks"].append(copy.deepcopy(d["subtasks"][0])), "duplicate subtask"),
     ],
 )
 def test_malformed_specs_name_the_fault(change, message):
