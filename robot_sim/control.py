@@ -99,10 +99,9 @@ class ArmController:
         return duration
 
     def stop(self) -> None:
-        """Hold the current reference pose."""
-        if self._move is not None:
-            self._hold_pos, self._hold_rot = self._move.at(self.data.time)
-            self._move = None
+        """Hold the commanded pose: the arm stays where it is."""
+        self._hold_pos, self._hold_rot = self.commanded_pose()
+        self._move = None
 
     def move_done(self) -> bool:
         """Whether the last move's reference reached its end."""

@@ -50,15 +50,20 @@ def pose_error(data: mujoco.MjData, site: int, pos: np.ndarray, rot: np.ndarray)
     return err
 
 
-def dls_step(model: mujoco.MjModel, data: mujoco.MjData, arm: ArmIndex, err: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """One damped-least-squares joint step towards ``err``, with a null-space pull to the rest posture."""
+def dls_step(
+    model: mujoco.MjModel, data: mujoco.MjData, arm: ArmIndex, err: np.ndarray, q: np.ndarray, posture_gain: float = POSTURE_GAIN
+) -> np.ndarray:
+    """One damped-least-squares joint step towards ``err``, with a null-space pull to the rest posture.
+
+    The damped projection leaks a little of the pull into the task (about 1 mm at the default gain).
+    """
     jac = np.zeros((6, model.nv))
     mujoco.mj_jacSite(model, data, jac[:3], jac[3:], arm.site)
     j = jac[:, arm.dofs]
     jjt = j @ j.T
     jjt[np.diag_indices(6)] += DAMPING**2
     pinv = np.linalg.solve(jjt, j).T  # J^T (J J^T + l^2 I)^-1, as jjt is symmetric
-    pull = POSTURE_GAIN * (arm.rest - q)
+    pull = posture_gain * (arm.rest - q)
     dq = pinv @ err + pull - pinv @ (j @ pull)
     scale = np.max(np.abs(dq)) / MAX_STEP
     return dq / scale if scale > 1 else dq
@@ -78,7 +83,8 @@ def solve(
 ) -> IKResult:
     """Joint angles that put the arm's grip site at ``pos`` with orientation ``rot``, starting from ``q0``.
 
-    Stops early once within 0.5 mm and 0.005 rad.
+    Stops early once within 0.5 mm and 0.005 rad. The pull to the rest posture stops within 1 cm of the
+    target, so that it does not bias the solution.
     """
     q = q0.copy()
     for _ in range(iterations):
@@ -86,7 +92,8 @@ def solve(
         err = pose_error(scratch, arm.site, pos, rot)
         if np.linalg.norm(err[:3]) < 5e-4 and np.linalg.norm(err[3:]) < 5e-3:
             break
-        q = np.clip(q + dls_step(model, scratch, arm, err, q), arm.lower, arm.upper)
+        gain = POSTURE_GAIN if np.linalg.norm(err[:3]) > 0.01 else 0.0
+        q = np.clip(q + dls_step(model, scratch, arm, err, q, gain), arm.lower, arm.upper)
     else:
         forward(model, scratch, arm, q)
         err = pose_error(scratch, arm.site, pos, rot)
