@@ -8,15 +8,23 @@ allocation), :mod:`bt_nodes.synchronise` (fixed relations between threads at run
 :mod:`bt_nodes.display` (text and DOT views) and :mod:`bt_nodes.ticklog` (the JSON-lines tick log).
 """
 
-from bt_nodes.hands import HANDS_NAMESPACE, AcquireHand, HandSlot, Thread
-from bt_nodes.selector import BLACKBOARD_NAMESPACE, AdmissibleSubtaskSelector, default_namespace, failure_reason
+from bt_nodes.hands import DEFAULT_ARMS, HANDS_NAMESPACE, AcquireHand, HandSlot, Thread
+from bt_nodes.selector import (
+    BLACKBOARD_NAMESPACE,
+    AdmissibleSubtaskSelector,
+    default_namespace,
+    failure_reason,
+    hands_needed,
+)
 from bt_nodes.subtask import MissingSkillError, build_tree, check_skills, subtask_tree
 from bt_nodes.synchronise import RelationGate, SubtaskParallel, Synchroniser
+from bt_nodes.ticklog import TickLogVisitor, read_tick_log, snapshot
 
 __all__ = [
     "AcquireHand",
     "AdmissibleSubtaskSelector",
     "BLACKBOARD_NAMESPACE",
+    "DEFAULT_ARMS",
     "HANDS_NAMESPACE",
     "HandSlot",
     "MissingSkillError",
@@ -24,9 +32,13 @@ __all__ = [
     "SubtaskParallel",
     "Synchroniser",
     "Thread",
+    "TickLogVisitor",
     "build_tree",
     "check_skills",
     "default_namespace",
     "failure_reason",
+    "hands_needed",
+    "read_tick_log",
+    "snapshot",
     "subtask_tree",
 ]

@@ -258,8 +258,11 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
         return list(self._precedence[1])
 
     def admissible(self) -> list[str]:
-        """The children that could be chosen now, in order of preference (reads the constraints)."""
-        return self._candidates(self._constraints(), exclude=set(self.running))
+        """The admissible children now, in order of preference (this reads the constraints).
+
+        Admissible: not done, not running, not deferred, every predecessor done, attempts left.
+        """
+        return self._candidates(self._constraints(), exclude=set(self.running), retry=False)
 
     def _reset_records(self) -> None:
         self._done: list[str] = []
@@ -385,7 +388,8 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
         if self._active:
             self.current_child = self._active[0]
             self.status = Status.RUNNING
-            self.feedback_message = self._running_message()
+            if changed:  # the message depends on the records only
+                self.feedback_message = self._running_message()
         else:
             self._finish(ticked)
         if changed:

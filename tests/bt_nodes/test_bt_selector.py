@@ -214,3 +214,27 @@ def test_callable_constraints_tolerate_subtasks_without_a_child_but_keep_precede
     sel = AdmissibleSubtaskSelector("task", lambda: g, leaves(log, a=(1, 0), b=(1, 0)))
     tick_until_done(sel)
     assert successes(log) == ["b", "a"]
+
+
+def test_admissible_lists_the_children_that_could_start_now():
+    log = []
+    sel = AdmissibleSubtaskSelector("task", cleanup_structure(), leaves(log, cereal_bars=(1, 1), soy_milk=(2, 0), rusk=(1, 0)))
+    assert sel.admissible() == ["cereal_bars", "soy_milk"]
+    sel.tick_once()  # cereal bars deferred, soy milk running
+    assert sel.admissible() == []
+
+
+def test_children_changed_between_ticks():
+    log = []
+    g = {"now": chain("a", "b")}
+    kids = leaves(log, a=(3, 0), b=(1, 0))
+    sel = AdmissibleSubtaskSelector("task", lambda: g["now"], kids)
+    sel.tick_once()
+    sel.remove_child(kids[0])  # the running child goes: it is halted, and the selector carries on
+    assert kids[0].terminated[-1] == Status.INVALID
+    g["now"] = nx.DiGraph([("c", "b")])
+    sel.add_child(Leaf("c", log, ticks=2))
+    sel.tick_once()
+    assert sel.running == ("c",)
+    tick_until_done(sel)
+    assert sel.status == Status.SUCCESS and sel.done == ("c", "b")
