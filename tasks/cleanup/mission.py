@@ -113,7 +113,7 @@ class _AttemptTracker:
 
     def update(self, selector, robot: Robot, events: list[SkillEvent]) -> None:
         for name, started in selector.attempts.items():
-            finished = started - (1 if selector.running == name else 0)
+            finished = started - (1 if name in selector.running else 0)
             while self.closed.get(name, 0) < finished:
                 self.closed[name] = self.closed.get(name, 0) + 1
                 success = name in selector.done and self.closed[name] == finished

@@ -1,0 +1,87 @@
+"""``ttm mission cleanup``: JSON report, exit codes, tick log, recording, and clear errors for bad input."""
+
+import importlib.util
+import json
+
+import pytest
+
+from bt_nodes.ticklog import read_tick_log
+from tasks.cleanup import DEMONSTRATIONS, SCENE
+from tasks.cli import main
+
+SYNTHETIC = sorted(str(p) for p in DEMONSTRATIONS.glob("synthetic_*.json"))
+
+
+def test_json_report_of_the_default_mission(capsys):
+    assert main(["mission", "cleanup", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out) >= {"success", "attempts", "completed", "objects_in_box", "constraint_violations", "sim_time_s", "wall_time_s"}
+    assert out["success"] is True and out["completed"] == ["soy_milk", "cereal_bars", "rusk"]
+    assert set(out["attempts"][0]) == {"subtask", "object", "hand", "status", "reason", "sim_time"}
+    assert out["attempts"][0]["reason"] == "not visible" and out["attempts"][0]["hand"] in ("right", "left")
+    assert out["constraint_violations"] == [] and out["sim_time_s"] > 5
+
+
+def test_failed_mission_exits_1_with_tree_log_and_frames(tmp_path, capsys):
+    log, frames = tmp_path / "run.jsonl", tmp_path / "frames"
+    assert main(["mission", "cleanup", "--demos", *SYNTHETIC, "--tree-log", str(log), "--record", str(frames)]) == 1
+    out = capsys.readouterr().out
+    assert "clean up" in out and "mission FAILED: deadlock" in out
+    records = read_tick_log(log)
+    assert records and records[-1]["behaviours"][records[-1]["root"]]["status"] == "FAILURE"
+    pngs = sorted(frames.glob("frame_*.png"))
+    assert len(pngs) >= 5  # 10 frames per simulated second of the 0.5 s the world settles after the deadlock
+
+
+def test_recorder_writes_an_animated_gif_of_the_moving_arm(tmp_path):
+    from PIL import Image
+
+    from robot_sim.robot import Robot
+    from robot_sim.scene import load_scene
+    from robot_sim.skills import Lift
+    from robot_sim.world import World
+    from tasks.cleanup.record import Recorder
+
+    robot = Robot(World(load_scene(SCENE)))
+    recorder = Recorder(tmp_path / "run.gif", fps=10, width=160, height=120)
+    lift = Lift(robot, "soy_milk")
+    for _ in range(60):  # 0.6 s of the arm on its way to the milk
+        lift.step()
+        robot.tick()
+        recorder(robot)
+    assert recorder.write() == tmp_path / "run.gif"
+    with Image.open(tmp_path / "run.gif") as image:
+        assert image.size == (160, 120) and image.n_frames >= 4
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--scene", "{tmp}/missing.json"], "missing.json: cannot read scene"),
+        (["--scene", "{tmp}/bad.json"], "bad.json: object 'soy_milk': unknown 'on' target 'toast'"),
+        (["--demos", "{tmp}/missing_demos"], "missing_demos"),
+        (["--record", "{tmp}/out.avi"], "give a .gif or .mp4 file or a folder"),
+        (["--record", "{tmp}/no/such/dir/out.gif"], "does not exist"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line_naming_it(tmp_path, capsys, argv, message):
+    scene = json.loads(SCENE.read_text())
+    scene["objects"][1]["on"] = "toast"
+    (tmp_path / "bad.json").write_text(json.dumps(scene))
+    assert main(["mission", "cleanup", *[a.format(tmp=tmp_path) for a in argv]]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("ttm mission: error:") and message in err and "Traceback" not in err
+    assert len(err.splitlines()) == 1
+
+
+def test_viewer_without_a_display_says_so(monkeypatch, capsys):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["mission", "cleanup", "--viewer"]) == 2
+    assert "--viewer needs a display" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(importlib.util.find_spec("imageio") is not None, reason="imageio is installed")
+def test_mp4_without_imageio_is_a_clear_error(tmp_path, capsys):
+    assert main(["mission", "cleanup", "--record", str(tmp_path / "out.mp4")]) == 2
+    assert "needs imageio" in capsys.readouterr().err
