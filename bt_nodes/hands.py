@@ -63,6 +63,8 @@ def _holders(client: py_trees.blackboard.Client, arms: typing.Sequence[str]) -> 
 class AcquireHand(py_trees.behaviour.Behaviour):
     """Take a free arm for a slot: SUCCESS once held, RUNNING while none (or not the preferred one) is free.
 
+    FAILURE when the slot prefers an arm the robot does not have.
+
     Args:
         slot: the slot to fill.
         name: the behaviour name (default ``"acquire hand"``).
@@ -78,6 +80,9 @@ class AcquireHand(py_trees.behaviour.Behaviour):
         holders = _holders(self._table, self.slot.arms)
         if self.slot.side is not None and holders.get(self.slot.side) == self.slot.label:
             return Status.SUCCESS
+        if self.slot.prefer is not None and self.slot.prefer not in self.slot.arms:
+            self.feedback_message = f"no arm {self.slot.prefer!r} (arms: {', '.join(self.slot.arms)})"
+            return Status.FAILURE
         wanted = [self.slot.prefer] if self.slot.prefer else list(self.slot.arms)
         for arm in wanted:
             if holders.get(arm) is None:

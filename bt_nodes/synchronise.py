@@ -45,6 +45,7 @@ class Rule(enum.Enum):
 
     @property
     def at_start(self) -> bool:
+        """True for the rules that hold the start (the others hold the end)."""
         return self in (Rule.START_WITH, Rule.START_AFTER_START, Rule.START_AFTER_END)
 
 
@@ -89,6 +90,7 @@ class Synchroniser:
         self.reset()
 
     def reset(self) -> None:
+        """Forget every stamp: the subtask starts again."""
         self.passes = 0
         self.ready: dict[str, int] = {}
         self.started: dict[str, int] = {}

@@ -219,3 +219,15 @@ def test_embedded_below_a_higher_priority_branch_it_is_halted_and_later_starts_a
         if root.status != Status.RUNNING:
             break
     assert root.status == Status.SUCCESS and selector.done == ("soy_milk", "cereal_bars", "rusk")
+
+
+def test_a_skill_preferring_an_arm_the_robot_lacks_fails_with_a_reason():
+    world = World()
+
+    def lift_third(action, obj, hand):
+        hand.prefer = "third"
+        return world.skills()["lift"](action, obj, hand)
+
+    root = build_tree(TaskStructure(subtasks=(lift_drop("S1", "rusk"),)), {"lift": lift_third, "drop": world.skills()["drop"]}, retries=1)
+    tick_until_done(root, world=world)
+    assert root.feedback_message == "deadlock: rusk failed 1 time (no arm 'third' (arms: right, left))"
