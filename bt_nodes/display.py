@@ -83,6 +83,7 @@ class _ReplayDecorator(py_trees.decorators.Decorator):
 def replay(record: Record) -> py_trees.behaviour.Behaviour:
     """A display-only tree with the names (plus selector marks), statuses and messages of ``record``."""
     behaviours, extra = record["behaviours"], marks(record)
+    by_id: dict[str, py_trees.behaviour.Behaviour] = {}
 
     def build(i: str) -> py_trees.behaviour.Behaviour:
         node = behaviours[i]
@@ -105,11 +106,10 @@ def replay(record: Record) -> py_trees.behaviour.Behaviour:
             b = _Replay(name)
         b.status = Status(node["status"])
         b.feedback_message = node.get("message", data.get("Feedback", ""))
-        b.id_in_record = i  # type: ignore[attr-defined]
+        by_id[i] = b
         return b
 
     root = build(record["root"])
-    by_id = {b.id_in_record: b for b in root.iterate()}  # type: ignore[attr-defined]
     tip = by_id.get(record.get("tip"))
     while tip is not None and tip.parent is not None:  # the tip is bold in py_trees' text
         if isinstance(tip.parent, py_trees.composites.Composite):

@@ -163,7 +163,8 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
             choice. Ties, and the default, follow the most often demonstrated order of a TaskStructure,
             then the child name.
         retries: attempts each child gets in all (>= 1).
-        namespace: the blackboard namespace of the records (default :func:`default_namespace`).
+        namespace: the blackboard namespace of the records (default :func:`default_namespace`; give
+            selectors of the same name distinct namespaces).
         max_concurrent: how many children may run at once (beyond the paper; default 1). With more
             than one, a child starts only when the arms it declares (:func:`hands_needed`) are free.
         hands: the robot's arms, shared by concurrent children.
