@@ -237,7 +237,7 @@ class _Inference:
         tg = nx.Graph()
         tg.add_nodes_from(range(len(threads)))
         for (i, j), r in self.fixed.items():
-            if i in comp and where[i] != where[j]:
+            if i in where and j in where and where[i] != where[j]:
                 w = tg.get_edge_data(where[i], where[j], {"weight": 0})["weight"]
                 tg.add_edge(where[i], where[j], weight=w + 1)
         hub = max(tg.nodes, key=lambda t: (tg.degree(t), tg.degree(t, weight="weight"), -t))

@@ -128,3 +128,15 @@ def test_bad_parameters():
 
 def test_empty_model():
     assert infer(TemporalTaskModel()).subtasks == ()
+
+
+def test_split_along_a_shared_hold_recurses_into_each_part():
+    # "hold h" is concurrent with three threads; two of them (a, b) are also concurrent with each other.
+    d = Demonstration("t", {
+        "left": (Segment(0.0, 10.0, "hold", "h"),),
+        "right": (Segment(1.0, 3.0, "use", "a"), Segment(5.0, 7.0, "use", "c")),
+        "third": (Segment(1.05, 3.02, "grip", "b"),),
+    })
+    s = infer(model_of([d]))
+    parts = sorted((sorted(t.actions), t.kind) for t in s.subtasks)
+    assert parts == [(["grip b", "hold h", "use a"], "multimanual"), (["hold h", "use c"], "bimanual")]
