@@ -138,3 +138,10 @@ def test_a_record_with_a_dangling_child_is_rejected(tmp_path):
     path.write_text(json.dumps({"tick": 0, "root": "1", "visited_path": [], "behaviours": {"1": node}}) + "\n")
     with pytest.raises(InputError, match="unknown child '2'"):
         read_tick_log(path)
+
+
+def test_py_trees_own_displays_draw_the_selector_as_a_memory_selector():
+    root = build_tree(cleanup_structure(), cleanup_world().skills(), name="clean up")
+    assert py_trees.display.ascii_tree(root).splitlines()[0] == "{o} clean up"
+    node = py_trees.display.dot_tree(root).get_node("clean up")[0]
+    assert node.get("shape") == "octagon"
