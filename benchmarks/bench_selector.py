@@ -94,7 +94,7 @@ def run(quick: bool) -> list[Row]:
             for what, value in (("TaskStructure", structure), ("DiGraph", graph)):
                 ratio = value / plain
                 rows.append(Row(
-                    name=f"{n} children, {k} ticks/subtask, {what}",
+                    name=f"{n} children, {k} tick{'s' if k > 1 else ''}/subtask, {what}",
                     value=f"{value * 1e6:.1f} vs {plain * 1e6:.1f} us = {ratio:.2f}x",
                     target="<= 2x plain Selector" if target else "(information)",
                     met=(ratio <= 2.0) if target else None,
