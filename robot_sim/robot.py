@@ -12,8 +12,8 @@ from robot_sim.control import ArmController
 from robot_sim.perception import HeadCamera, Observation
 from robot_sim.world import World
 
-#: Control ticks per second: IK and skill decisions run at this rate, physics at 1 / timestep.
-CONTROL_RATE = 100.0
+#: Control ticks per second: IK and skill decisions run at this rate, physics at 1 / timestep (500 Hz).
+CONTROL_RATE = 50.0
 #: A contact normal within 45 degrees of vertical means one body lies on the other.
 ON_TOP_COS = 0.7
 
@@ -81,18 +81,17 @@ class Robot:
 
     def _contacts(self, geom: int) -> list[tuple[int, np.ndarray]]:
         """(other geom, normal pointing from ``geom`` to it) for every contact of ``geom``."""
-        out = []
         n = self.data.ncon
         if n == 0:
-            return out
+            return []
         pairs = self.data.contact.geom[:n]
+        first, second = pairs[:, 0] == geom, pairs[:, 1] == geom
+        if not (first.any() or second.any()):
+            return []
         normals = self.data.contact.frame[:n, :3]
-        for (g1, g2), normal in zip(pairs, normals):
-            if g1 == geom:
-                out.append((int(g2), normal))
-            elif g2 == geom:
-                out.append((int(g1), -normal))
-        return out
+        return [(int(g), nrm) for g, nrm in zip(pairs[first, 1], normals[first])] + [
+            (int(g), -nrm) for g, nrm in zip(pairs[second, 0], normals[second])
+        ]
 
     def pads_touching(self, hand: str, name: str) -> tuple[bool, bool]:
         """Whether each finger pad of ``hand`` touches object ``name``."""

@@ -58,7 +58,8 @@ class MissionResult:
         completed: the objects of the subtasks done, in order.
         objects_in_box: objects inside the box at the end, judged by their simulated positions.
         constraint_violations: subtasks done before a predecessor the model requires (``"rusk before soy_milk"``).
-        sim_time_s, wall_time_s: simulated and wall-clock duration of the run.
+        sim_time_s, wall_time_s: simulated and wall-clock duration of the run (learning included).
+        loop_wall_s: wall-clock time of the control loop alone (ticks, skills, IK, perception, physics).
         ticks: behaviour-tree ticks.
         structure: the inferred task structure the tree was built from.
         events: every skill that ended (lift/drop), in order.
@@ -72,6 +73,7 @@ class MissionResult:
     constraint_violations: tuple[str, ...]
     sim_time_s: float
     wall_time_s: float
+    loop_wall_s: float
     ticks: int
     structure: TaskStructure
     events: tuple[SkillEvent, ...]
@@ -175,6 +177,7 @@ def run_mission(
         tree.add_visitor(log)
     start, signature, ticks = robot.time, None, 0
     tracker = _AttemptTracker(structure, start)
+    loop = time.perf_counter()
     try:
         while True:
             tree.tick()
@@ -199,6 +202,7 @@ def run_mission(
     finally:
         if log:
             log.close()
+    loop = time.perf_counter() - loop
     subtasks = {s.name: s for s in structure.subtasks}
     done = [n for n in root.done if n in subtasks]
     in_box = robot.world.objects_in_box()
@@ -211,6 +215,7 @@ def run_mission(
         constraint_violations=tuple(violations(structure, done)),
         sim_time_s=robot.time - start,
         wall_time_s=time.perf_counter() - wall,
+        loop_wall_s=loop,
         ticks=ticks,
         structure=structure,
         events=tuple(events),

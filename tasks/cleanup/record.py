@@ -43,6 +43,7 @@ class Recorder:
             raise InputError(f"--record {target}: the folder {self.target.parent} does not exist")
         self.fps, self.speed, self.width, self.height, self.camera = fps, speed, width, height, camera
         self.frames: list = []
+        self.times: list[float] = []
         self._renderer = None
         self._next = 0.0
 
@@ -56,6 +57,7 @@ class Recorder:
             self._renderer = FrameRenderer(robot.model, self.camera, self.width, self.height)
             self._next = robot.time
         self.frames.append(self._renderer.render(robot.data))
+        self.times.append(robot.time)
         self._next += 1.0 / self.fps
 
     def write(self) -> pathlib.Path:
@@ -80,3 +82,25 @@ class Recorder:
         for i, image in enumerate(images):
             image.save(self.target / f"frame_{i:05d}.png")
         return self.target
+
+
+def frame_strip(frames, times: list[float], at: list[tuple[float, str]], path: str | os.PathLike) -> pathlib.Path:
+    """A row of the frames nearest to the times in ``at``, each captioned, written as one PNG.
+
+    Args:
+        frames: RGB frames (``height x width x 3``) as collected by :class:`Recorder`.
+        times: the simulated time of each frame.
+        at: (time, caption) per panel.
+        path: the PNG to write.
+    """
+    from PIL import Image, ImageDraw
+
+    h, w = frames[0].shape[:2]
+    strip = Image.new("RGB", (w * len(at), h + 22), "white")
+    draw = ImageDraw.Draw(strip)
+    for i, (t, caption) in enumerate(at):
+        k = min(range(len(times)), key=lambda j: abs(times[j] - t))
+        strip.paste(Image.fromarray(frames[k]), (i * w, 22))
+        draw.text((i * w + 6, 5), f"{times[k]:.1f} s  {caption}", fill="black")
+    strip.save(path)
+    return pathlib.Path(path)

@@ -28,7 +28,7 @@ def test_lift_holds_by_friction_and_drop_puts_the_milk_in_the_box(robot):
 
     drop = skills.Drop(robot, "soy_milk")
     assert skills.run(robot, drop) is Status.SUCCESS
-    for _ in range(30):
+    for _ in range(round(0.5 / robot.tick_period)):  # let it come to rest
         robot.tick()
     assert robot.world.in_box("soy_milk")
     assert robot.world.objects_in_box() == ["soy_milk"]
@@ -40,7 +40,7 @@ def test_lift_then_drop_of_a_simulated_second_object_uses_another_spot(robot):
     for name in ("soy_milk", "cereal_bars"):
         assert skills.run(robot, skills.Lift(robot, name)) is Status.SUCCESS
         assert skills.run(robot, skills.Drop(robot, name)) is Status.SUCCESS
-    for _ in range(30):
+    for _ in range(round(0.5 / robot.tick_period)):  # let it come to rest
         robot.tick()
     assert set(robot.world.objects_in_box()) == {"soy_milk", "cereal_bars"}
     gap = np.abs(robot.world.position("soy_milk") - robot.world.position("cereal_bars"))
@@ -83,7 +83,8 @@ def test_timeout_and_cancel(robot):
     lift = skills.Lift(robot, "cereal_bars")
     assert skills.run(robot, lift) is Status.FAILURE and lift.reason == "not visible"
     lift = skills.Lift(robot, "soy_milk")
-    for _ in range(20):
+    start = robot.time
+    while robot.time < start + 0.2:  # a fifth of a second into the approach
         lift.step()
         robot.tick()
     lift.cancel()
@@ -91,7 +92,7 @@ def test_timeout_and_cancel(robot):
     arm = robot.arms[lift.hand]
     held = arm.commanded_pose()[0]
     assert np.linalg.norm(held - lift.pregrasp) > 0.05  # still on its way
-    for _ in range(50):
+    for _ in range(25):
         robot.tick()
     assert np.linalg.norm(arm.commanded_pose()[0] - held) < 1e-3  # it stopped where it was
 

@@ -45,7 +45,8 @@ def test_recorder_writes_an_animated_gif_of_the_moving_arm(tmp_path):
     robot = Robot(World(load_scene(SCENE)))
     recorder = Recorder(tmp_path / "run.gif", fps=10, width=160, height=120)
     lift = Lift(robot, "soy_milk")
-    for _ in range(60):  # 0.6 s of the arm on its way to the milk
+    start = robot.time
+    while robot.time < start + 0.6:  # the arm on its way to the milk
         lift.step()
         robot.tick()
         recorder(robot)

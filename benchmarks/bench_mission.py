@@ -1,0 +1,92 @@
+"""The clean-up mission headless: wall time, real-time factor, control-loop cost against bare physics, jitter sweep.
+
+The control loop (behaviour-tree ticks, skill state machines, IK, perception, contact checks and the
+physics they drive) is timed alone and divided by the wall time of bare ``mj_step`` over the same
+simulated time: the mission's actuator commands replayed tick by tick on a fresh world, so that the
+physics does the same work (the replay ends with the same objects in the box). The cost of stepping the
+resting scene for as long is reported too. Times are the best of several runs (the machine is shared). The full run also renders the pictures of the README:
+``docs/cleanup_strip.png`` (key moments) and ``docs/cleanup.gif`` (the whole run, three times real time).
+"""
+
+from __future__ import annotations
+
+import pathlib
+import time
+
+import mujoco
+import numpy as np
+
+from benchmarks import Row
+from robot_sim.scene import load_scene
+from robot_sim.world import World
+from tasks.cleanup import DEMONSTRATIONS, SCENE
+from tasks.cleanup.mission import jitter, run_mission
+from ttm.demonstration import load_demonstrations
+
+DOCS = pathlib.Path(__file__).parents[1] / "docs"
+
+
+def _replay(scene, commands: list[tuple[float, np.ndarray]]) -> tuple[float, list[str]]:
+    """Wall seconds of bare mj_step replaying ``(time, ctrl)`` per tick on a fresh world; and what ends in the box."""
+    world = World(scene)
+    model, data = world.model, world.data
+    start = time.perf_counter()
+    for t, ctrl in commands:
+        n = round((t - data.time) / model.opt.timestep)
+        if n > 0:
+            data.ctrl[:] = ctrl
+            mujoco.mj_step(model, data, n)
+    return time.perf_counter() - start, world.objects_in_box()
+
+
+def _resting(scene, steps: int) -> float:
+    """Wall seconds of ``steps`` bare mj_step calls on the scene at rest."""
+    world = World(scene)
+    start = time.perf_counter()
+    world.step(steps)
+    return time.perf_counter() - start
+
+
+def _pictures(scene, demos) -> list[str]:
+    from tasks.cleanup.record import Recorder, frame_strip
+
+    recorder = Recorder(DOCS / "cleanup.gif", fps=5, speed=3, width=320, height=240)
+    result = run_mission(scene, demos, on_tick=recorder)
+    recorder.write()
+    start = recorder.times[0]
+    moments = [(start, "cereal bars hidden")]
+    for e in result.events:
+        if e.status == "success" and e.action.startswith("lift"):
+            moments.append((e.sim_time, e.action))
+    moments.append((recorder.times[-1], "all in the box"))
+    strip = frame_strip(recorder.frames, recorder.times, moments, DOCS / "cleanup_strip.png")
+    return [str(p.relative_to(DOCS.parent)) for p in (strip, DOCS / "cleanup.gif")]
+
+
+def run(quick: bool) -> list[Row]:
+    scene, demos = load_scene(SCENE), load_demonstrations(DEMONSTRATIONS)
+    repeats = 1 if quick else 3
+    runs = []
+    for _ in range(repeats):
+        commands: list[tuple[float, np.ndarray]] = []
+        runs.append((run_mission(scene, demos, on_tick=lambda r: commands.append((r.time, r.data.ctrl.copy()))), commands))
+    mission = min((r for r, _ in runs), key=lambda r: r.loop_wall_s)
+    replays = [_replay(scene, c) for _, c in runs]
+    bare = min(t for t, _ in replays)
+    resting = min(_resting(scene, round(mission.sim_time_s / World(scene).model.opt.timestep)) for _ in range(repeats))
+    overhead = mission.loop_wall_s / bare
+    seeds = range(5 if quick else 20)
+    succeeded = sum(run_mission(jitter(scene, s), demos).success for s in seeds)
+    rows = [
+        Row("mission wall time (default demos)", f"{mission.wall_time_s:.2f} s", "< 10 s", mission.wall_time_s < 10),
+        Row("simulated time", f"{mission.sim_time_s:.1f} s ({mission.ticks} ticks)", "", None),
+        Row("real-time factor", f"{mission.sim_time_s / mission.wall_time_s:.1f}x", "", None),
+        Row("control loop / bare mj_step (replay)", f"{overhead:.2f}x ({mission.loop_wall_s:.2f} / {bare:.2f} s)", "<= 3x", overhead <= 3),
+        Row("control loop / resting scene", f"{mission.loop_wall_s / resting:.2f}x (bare {resting:.2f} s)", "", None),
+        Row("replay ends like the mission", ", ".join(replays[0][1]), "all 3 in box", set(replays[0][1]) == set(scene.names)),
+        Row(f"jittered missions (+-1 cm, {len(seeds)} seeds)", f"{succeeded}/{len(seeds)} succeeded", "all", succeeded == len(seeds)),
+        Row("mission outcome", "success" if mission.success else f"FAILED: {mission.message}", "success", mission.success),
+    ]
+    if not quick:
+        rows.append(Row("pictures", ", ".join(_pictures(scene, demos)), "", None))
+    return rows
