@@ -1,1 +1,22 @@
-"""A MuJoCo bimanual robot: model, control, grasping and head-camera perception."""
+"""A MuJoCo bimanual robot: model, control, grasping and head-camera perception (mujoco and numpy only).
+
+Modules: :mod:`robot_sim.scene` (scene descriptions, JSON), :mod:`robot_sim.world` (the MjSpec-built world
+and its ground truth), :mod:`robot_sim.arm` (model indices of an arm), :mod:`robot_sim.ik` (damped least
+squares on ``mj_jacSite``), :mod:`robot_sim.control` (Cartesian moves, gripper), :mod:`robot_sim.perception`
+(head-camera visibility with ``mj_multiRay``), :mod:`robot_sim.robot` (what skills may use),
+:mod:`robot_sim.skills` (``Locate``, ``Lift``, ``Drop`` as non-blocking state machines) and
+:mod:`robot_sim.render` (offscreen frames). The robot itself is ``assets/robot.xml``.
+
+Usage::
+
+    from robot_sim.scene import load_scene
+    from robot_sim.world import World
+    from robot_sim.robot import Robot
+    from robot_sim import skills
+
+    robot = Robot(World(load_scene("scene.json")))
+    lift = skills.Lift(robot, "soy_milk")
+    while lift.step() is skills.Status.RUNNING:   # decide, set targets
+        robot.tick()                              # IK, servos, physics of one control tick
+    print(lift.status, lift.reason)
+"""

@@ -83,10 +83,6 @@ class ArmController:
         ik.forward(self.model, self.scratch, self.arm, self.q)
         return self.scratch.site_xpos[self.arm.site].copy(), self.scratch.site_xmat[self.arm.site].reshape(3, 3).copy()
 
-    def site_pose(self) -> tuple[np.ndarray, np.ndarray]:
-        """Measured grip-site position and rotation."""
-        return self.data.site_xpos[self.arm.site].copy(), self.data.site_xmat[self.arm.site].reshape(3, 3).copy()
-
     def move_to(self, pos: np.ndarray, rot: np.ndarray, speed: float = SPEED) -> float:
         """Start a straight move from the current reference to ``pos``/``rot``; returns its duration (s)."""
         t = self.data.time
@@ -115,10 +111,6 @@ class ArmController:
     def set_opening(self, width: float) -> None:
         """Command the distance between the finger pads (m); 0 squeezes whatever lies between them."""
         self.data.ctrl[self.arm.fingers] = np.clip(width, 0.0, MAX_OPENING) / 2
-
-    def opening(self) -> float:
-        """Measured distance between the finger pads (m)."""
-        return float(self.data.qpos[self.arm.finger_qpos].sum())
 
     def update(self) -> None:
         """One control tick: an IK step towards the reference pose, then command the joint servos.

@@ -183,6 +183,9 @@ class Lift(Skill):
         robot: the robot.
         name: the object.
         hand: ``right`` or ``left``; None picks the free hand with the shorter reach.
+
+    Once started it knows ``grasp_pos``, ``pregrasp``, ``lifted`` (grip-site positions), ``rot`` (the
+    gripper orientation) and ``width`` (the width it closes on), all from what the camera saw.
     """
 
     timeout = LIFT_TIMEOUT
@@ -270,6 +273,8 @@ class Drop(Skill):
         robot: the robot.
         name: the object; it must be held (by ``hand`` when given).
         hand: the holding hand, or None to use whichever holds ``name``.
+
+    Once started it knows ``spot`` (the box spot it chose), ``over`` and ``release`` (grip-site positions).
     """
 
     timeout = DROP_TIMEOUT
