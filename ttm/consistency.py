@@ -69,13 +69,19 @@ def inverse(a: int) -> int:
     return _tables()[1][a]
 
 
-def path_consistent(nodes: Iterable[Hashable], network: dict[tuple[Hashable, Hashable], int]) -> dict | None:
+def path_consistent(
+    nodes: Iterable[Hashable],
+    network: dict[tuple[Hashable, Hashable], int],
+    changed: Iterable[tuple[Hashable, Hashable]] | None = None,
+) -> dict | None:
     """The path-consistent tightening of ``network`` over ``nodes``, or None when it is inconsistent.
 
     Args:
         nodes: the nodes to reason over.
         network: ``(u, v) -> mask`` of the relations allowed from u to v; both directions may be given
             (they are intersected), missing pairs are universal.
+        changed: when ``network`` was path consistent but for these pairs, propagate from them only
+            (incremental use); by default every constrained pair is propagated.
 
     Returns:
         A new network holding both directions of every constrained pair; the input is not changed.
@@ -90,7 +96,7 @@ def path_consistent(nodes: Iterable[Hashable], network: dict[tuple[Hashable, Has
         if not both:
             return None
         c[u, v], c[v, u] = both, inverse(both)
-    queue = [pair for pair in c if c[pair] != ALL]
+    queue = list(changed) if changed is not None else [pair for pair in c if c[pair] != ALL]
     while queue:
         i, j = queue.pop()
         cij = c[i, j]

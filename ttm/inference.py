@@ -30,7 +30,7 @@ import networkx as nx
 import numpy as np
 
 from ttm.allen import RELATIONS, Relation
-from ttm.consistency import path_consistent
+from ttm.consistency import ALL, path_consistent
 from ttm.demonstration import split_action
 from ttm.errors import InputError
 from ttm.model import ModelArrays, TemporalTaskModel
@@ -144,12 +144,16 @@ class _Inference:
         cand = same & (meets > self.p.dominance) & (self.freq[:, :, M] > self.freq[:, :, MB]) & ~self.removed
         self.succ: dict[int, int] = {}
         self.pred: dict[int, int] = {}
+        # Components of fixed relations, each with its path-consistent network (derived relations too).
+        self.group = list(range(len(self.names)))
+        self.members: dict[int, set[int]] = {k: {k} for k in self.group}
+        self.networks: dict[int, dict[tuple[int, int], int]] = {k: {} for k in self.group}
         for i, j in sorted(zip(*np.nonzero(cand)), key=lambda e: (-meets[e], e)):
             i, j = int(i), int(j)
             if i in self.succ or j in self.pred or self._chain_head(j) == i:
                 continue  # a thread is a path: one successor, one predecessor, no cycle
             self.succ[i], self.pred[j] = j, i
-            self._fix(i, j, Relation.MEETS)
+            self._try_fix(i, j, Relation.MEETS)  # a chain of meets is always consistent
 
     def identify_concurrency(self) -> None:
         share = self.share[:, :, _CONCURRENT]
@@ -157,19 +161,13 @@ class _Inference:
         best_share = np.max(share, axis=2) if share.size else share.sum(axis=2)
         upper = np.triu(np.ones_like(best_share, dtype=bool), 1)
         cand = upper & (best_share > self.p.dominance) & ~self.removed
-        self.components = nx.utils.UnionFind(range(len(self.names)))
-        for i, j in self.fixed:
-            self.components.union(i, j)
         self.discarded: list[tuple[str, Relation, str]] = []
         for group in CONCURRENCY_GROUPS:
             wanted = {r.index for r in group}
             pairs = [(int(i), int(j)) for i, j in zip(*np.nonzero(cand)) if best[i, j] in wanted and (i, j) not in self.fixed]
             for i, j in sorted(pairs, key=lambda e: (-best_share[e], e)):
                 r = RELATIONS[best[i, j]]
-                if self._consistent_with(i, j, r):
-                    self._fix(i, j, r)
-                    self.components.union(i, j)
-                else:
+                if not self._try_fix(i, j, r):
                     self.discarded.append((self.names[i], r, self.names[j]))
 
     def identify_subtasks(self) -> list[tuple[set[int], list[list[int]]]]:
@@ -198,26 +196,36 @@ class _Inference:
 
     # ---------------------------------------------------------------------------------------- helpers
 
-    def _fix(self, i: int, j: int, r: Relation) -> None:
-        if i < j:
-            self.fixed[i, j] = r
-        else:
-            self.fixed[j, i] = r.inverse
-
     def _chain_head(self, i: int) -> int:
         """The last action of the thread that continues from ``i`` (closing i -> j makes a cycle when it is i)."""
         while i in self.succ:
             i = self.succ[i]
         return i
 
-    def _consistent_with(self, i: int, j: int, r: Relation) -> bool:
-        """Does fixing ``i r j`` keep the fixed network over the affected components path consistent?"""
-        ci, cj = self.components[i], self.components[j]
-        nodes = [k for k in range(len(self.names)) if self.components[k] in (ci, cj)]
-        inside = set(nodes)
-        network = {(a, b): 1 << rel.index for (a, b), rel in self.fixed.items() if a in inside and b in inside}
-        network[i, j] = 1 << r.index
-        return path_consistent(nodes, network) is not None
+    def _try_fix(self, i: int, j: int, r: Relation) -> bool:
+        """Fix ``i r j`` if the fixed network of the two components stays path consistent.
+
+        The networks kept are path consistent already, so only what follows from the new pair needs
+        propagating (incremental PC-2).
+        """
+        a, b = self.group[i], self.group[j]
+        network = self.networks[a] if a == b else {**self.networks[a], **self.networks[b]}
+        allowed = network.get((i, j), ALL) & 1 << r.index
+        if not allowed:
+            return False  # already ruled out by what was fixed before
+        tightened = path_consistent(self.members[a] | self.members[b], {**network, (i, j): allowed}, changed=[(i, j)])
+        if tightened is None:
+            return False
+        if a != b:
+            keep, gone = (a, b) if len(self.members[a]) >= len(self.members[b]) else (b, a)
+            for k in self.members[gone]:
+                self.group[k] = keep
+            self.members[keep] |= self.members.pop(gone)
+            del self.networks[gone]
+            a = keep
+        self.networks[a] = tightened
+        self.fixed[min(i, j), max(i, j)] = r if i < j else r.inverse
+        return True
 
     def _threads(self, comp: set[int]) -> list[list[int]]:
         heads = [i for i in comp if i not in self.pred]

@@ -65,8 +65,9 @@ def dataset_folder(name: str) -> pathlib.Path:
 class ProgressBar:
     """A one-line progress bar on a stream (stderr), redrawn in place."""
 
-    def __init__(self, label: str, stream: io.TextIOBase = sys.stderr, width: int = 30):
-        self.label, self.stream, self.width, self.t0 = label, stream, width, time.perf_counter()
+    def __init__(self, label: str, stream: io.TextIOBase | None = None, width: int = 30):
+        # sys.stderr is looked up now, not at import: it may have been replaced since (pytest does).
+        self.label, self.stream, self.width, self.t0 = label, stream or sys.stderr, width, time.perf_counter()
 
     def __call__(self, done: int, total: int) -> None:
         filled = int(self.width * done / total)
