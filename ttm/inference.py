@@ -56,16 +56,18 @@ class InferenceParams:
         precedence_share: a pair is "observed mostly as precedence" when before/meets/after/met_by make
             at least this share of its observations (step 1).
         contradiction: the minority direction's share of a precedence pair's observations from which the
-            precedence is contradictory and removed (step 1). A pair reversed in 20% or more of the
-            demonstrations that show it is unordered; 5% or less is human error: 0.15 lies between, with
-            room for sampling noise either side (Table V's milk vs banana, 27%, is removed).
+            precedence is contradictory and removed (step 1). Design premise: a pair reversed in 20% or
+            more of the demonstrations that show it is unordered, 5% or less is human error. 0.11 is the
+            share above which k reversals in n are more likely under a 20% reversal rate than under a 5%
+            error rate (binomial likelihood ratio: ln(0.95/0.8) / ln(0.2*0.95 / (0.05*0.8)) = 0.110).
+            Table V's milk vs banana (27% reversed) is removed; one reversal in ten is kept.
         dominance: a relation is predominant when it holds in more than this share of the weight of the
             demonstrations that show both actions (threads, step 2; concurrency, step 3; before, step 5).
     """
 
     support: float = 0.1
     precedence_share: float = 0.5
-    contradiction: float = 0.15
+    contradiction: float = 0.11
     dominance: float = 0.5
 
     def __post_init__(self) -> None:
