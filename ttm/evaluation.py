@@ -44,8 +44,8 @@ from ttm.demonstration import Demonstration, Segment, load_demonstrations, split
 from ttm.errors import InputError
 from ttm.inference import infer
 from ttm.model import TemporalTaskModel
-from ttm.structure import TaskStructure
-from ttm.synthetic import ConstraintSpec, SpecError, SubtaskSpec, TaskSpec, demonstrate, load_spec, random_variant
+from ttm.structure import FixedRelation, TaskStructure
+from ttm.synthetic import SpecError, SubtaskSpec, TaskSpec, demonstrate, load_spec, random_variant
 
 METHODS = ("ttm", "version_space", "naive")
 Constraint = tuple[str, Relation, str]
@@ -323,7 +323,7 @@ def erroneous(spec: TaskSpec, rng: np.random.Generator, name: str) -> Demonstrat
             for r in rng.permutation(len(RELATIONS)):
                 if RELATIONS[r] is c.relation:
                     continue
-                cs = s.constraints[:j] + (ConstraintSpec(c.source, RELATIONS[r], c.target),) + s.constraints[j + 1:]
+                cs = s.constraints[:j] + (FixedRelation(c.source, RELATIONS[r], c.target),) + s.constraints[j + 1:]
                 subs = spec.subtasks[:i] + (SubtaskSpec(s.name, s.actions, cs),) + spec.subtasks[i + 1:]
                 candidates.append(lambda subs=subs: replace(spec, subtasks=subs))
         for make in candidates:

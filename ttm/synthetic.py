@@ -134,24 +134,19 @@ class ActionSpec:
 
 
 @dataclass(frozen=True)
-class ConstraintSpec:
-    """``source relation target`` between two actions of one subtask."""
-
-    source: str
-    relation: Relation
-    target: str
-
-    def to_dict(self) -> dict[str, str]:
-        return {"from": self.source, "relation": self.relation.value, "to": self.target}
-
-
-@dataclass(frozen=True)
 class SubtaskSpec:
-    """A subtask: its actions (in the order their times are sampled) and the relations between them."""
+    """A subtask of a spec: its actions and the relations between them.
+
+    Attributes:
+        name: unique among the task's subtasks.
+        actions: in the order their times are sampled.
+        constraints: ``source relation target`` between two of its actions, any Allen relation (the same
+            type as the relations of an inferred :class:`~ttm.structure.Subtask`).
+    """
 
     name: str
     actions: tuple[ActionSpec, ...]
-    constraints: tuple[ConstraintSpec, ...] = ()
+    constraints: tuple[FixedRelation, ...] = ()
 
     def action(self, name: str) -> ActionSpec:
         return next(a for a in self.actions if a.name == name)
@@ -245,7 +240,7 @@ def _parse_spec(d: Any, where: str) -> TaskSpec:
                 rel = parse_relation(c["relation"])
             except ValueError as e:
                 raise SpecError(f"subtask {sname!r}, constraint {j}: {e}") from None
-            constraints.append(ConstraintSpec(c["from"], rel, c["to"]))
+            constraints.append(FixedRelation(c["from"], rel, c["to"]))
         subtasks.append(SubtaskSpec(sname, tuple(actions), tuple(constraints)))
     precedence = []
     for j, p in enumerate(d.get("precedence", ())):
@@ -629,7 +624,7 @@ def ground_truth(spec: TaskSpec) -> TaskStructure:
     for s in spec.subtasks:
         threads = tuple(_threads(s))
         rels = tuple(
-            FixedRelation(c.source, c.relation, c.target) if c.relation.is_basic else FixedRelation(c.target, c.relation.inverse, c.source)
+            c if c.relation.is_basic else FixedRelation(c.target, c.relation.inverse, c.source)
             for c in s.constraints
         )
         kind = {1: "unimanual", 2: "bimanual"}.get(len(threads), "multimanual")
