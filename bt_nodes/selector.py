@@ -9,7 +9,8 @@ bars, then the rusk). :class:`AdmissibleSubtaskSelector` is that loop as a compo
   deferred and it has attempts left;
 * a RUNNING child keeps being ticked (no preemption between subtasks);
 * when no child runs, the first admissible child by ``order`` is ticked in the same tick;
-* SUCCESS marks the child done and makes every deferred child admissible again (the world changed);
+* SUCCESS marks the child done and makes every deferred child admissible again (the world changed),
+  in the same tick;
 * FAILURE defers the child with its reason (the first feedback message down its subtree's current
   path) and the next admissible child is tried in the same tick; when nothing else is admissible,
   deferred children are retried directly, on the next tick (a child is ticked at most once per tick);
@@ -381,6 +382,7 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
             if child.status == Status.SUCCESS:
                 self._done.append(child.name)
                 self._done_set.add(child.name)
+                ticked -= self._deferred.keys()  # the world changed: what failed in this tick may work now
                 self._deferred.clear()
             else:
                 reason = failure_reason(child)
