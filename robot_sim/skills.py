@@ -7,7 +7,9 @@ FAILURE with a reason, one of :data:`NOT_VISIBLE`, ``blocked: <object> on top``,
 :data:`CANCELLED` for misuse, a full house, a bad throw and a halt).
 
 A skill knows an object's pose only from what the head camera sees (:meth:`Robot.look`); it learns what it
-holds and what lies on top from contacts.
+holds and what lies on top from contacts. A skill that cannot see its object keeps looking for
+:data:`LOOK_TIME` simulated seconds before it fails :data:`NOT_VISIBLE`, as a real robot would look for a
+moment before giving up (so that retries are spread in simulated time, not stacked on one instant).
 """
 
 from __future__ import annotations
@@ -48,6 +50,8 @@ DROP_SPACING = 0.12
 ARRIVED = 0.008
 CLOSE_MIN_TIME, CLOSE_MAX_TIME = 0.3, 0.8
 RELEASE_TIME = 0.4
+#: Simulated seconds a skill keeps looking for an object it cannot see before it fails ``not visible``.
+LOOK_TIME = 0.5
 #: The whole skill fails with ``timeout`` after this many simulated seconds.
 LIFT_TIMEOUT = 10.0
 DROP_TIMEOUT = 10.0
@@ -102,16 +106,21 @@ class Skill:
         if self.started is None:
             self.started = self._phase_start = now
         elif now - self.started > self.timeout:
-            return self._fail(TIMEOUT)
+            self._halt(TIMEOUT)
+            return self.status
         self._step(now)
         return self.status
 
     def cancel(self) -> None:
         """Stop where the arm is (a halted skill ends in FAILURE ``cancelled``)."""
         if self.status is Status.RUNNING:
-            if self.hand is not None:
-                self.robot.arms[self.hand].stop()
-            self._fail(CANCELLED)
+            self._halt(CANCELLED)
+
+    def _halt(self, reason: str) -> None:
+        """Fail with ``reason``, the arm stopping where it is (not finishing the move it was making)."""
+        if self.hand is not None:
+            self.robot.arms[self.hand].stop()
+        self._fail(reason)
 
     def _step(self, now: float) -> None:
         raise NotImplementedError
@@ -122,6 +131,15 @@ class Skill:
 
     def _in_phase(self) -> float:
         return self.robot.time - self._phase_start
+
+    def _look(self) -> Observation | None:
+        """The object as the camera sees it now; None while it is not seen (FAILURE after :data:`LOOK_TIME`)."""
+        obs = self.robot.look(self.object)
+        if obs.visible:
+            return obs
+        if self._in_phase() >= LOOK_TIME - 1e-9:
+            self._fail(NOT_VISIBLE)
+        return None
 
     def _fail(self, reason: str) -> Status:
         self.status, self.reason = Status.FAILURE, reason
@@ -148,7 +166,7 @@ class Skill:
 
 
 class Locate(Skill):
-    """Look for an object with the head camera; on SUCCESS ``observation`` holds its pose."""
+    """Look for an object with the head camera, for up to :data:`LOOK_TIME`; on SUCCESS ``observation`` holds its pose."""
 
     timeout = 1.0
 
@@ -158,9 +176,8 @@ class Locate(Skill):
 
     def _step(self, now: float) -> None:
         self.phase = "looking"
-        obs = self.robot.look(self.object)
-        if not obs.visible:
-            self._fail(NOT_VISIBLE)
+        obs = self._look()
+        if obs is None:
             return
         self.observation = obs
         self._succeed()
@@ -177,7 +194,8 @@ def grasp_yaw(obs: Observation) -> tuple[float, float] | None:
 
 
 class Lift(Skill):
-    """Locate an object, check nothing lies on it, grasp it from above by friction and lift it.
+    """Locate an object (looking for up to :data:`LOOK_TIME`), check nothing lies on it, grasp it from above
+    by friction and lift it.
 
     Args:
         robot: the robot.
@@ -194,9 +212,8 @@ class Lift(Skill):
         getattr(self, "_" + self.phase)()
 
     def _start(self) -> None:
-        obs = self.robot.look(self.object)
-        if not obs.visible:
-            self._fail(NOT_VISIBLE)
+        obs = self._look()
+        if obs is None:
             return
         above = self.robot.on_top_of(self.object)
         if above:

@@ -1,5 +1,6 @@
 """Skills on the real simulation: friction grasps, blocked lifts, drops judged by simulated positions, failures."""
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -47,10 +48,28 @@ def test_lift_then_drop_of_a_simulated_second_object_uses_another_spot(robot):
     assert gap[0] > 0.08  # side by side, not piled
 
 
-def test_locating_an_object_that_is_not_there_fails_not_visible(robot):
+def test_locating_an_object_that_is_not_there_fails_not_visible_after_looking_for_a_moment(robot):
     for skill in (skills.Locate(robot, "teapot"), skills.Lift(robot, "teapot"), skills.Locate(robot, "cereal_bars")):
+        start = robot.time
         assert skills.run(robot, skill) is Status.FAILURE
         assert skill.reason == "not visible"
+        assert robot.time - start == pytest.approx(skills.LOOK_TIME, abs=robot.tick_period / 2)
+
+
+def test_an_object_that_comes_into_view_while_the_robot_looks_is_found(robot):
+    locate = skills.Locate(robot, "cereal_bars")
+    start = robot.time
+    for _ in range(5):
+        assert locate.step() is Status.RUNNING and locate.observation is None
+        robot.tick()
+    milk = robot.model.jnt_qposadr[robot.model.joint("soy_milk").id]
+    box = robot.world.scene.box
+    robot.data.qpos[milk : milk + 3] = [*box.centre, robot.world.scene.table.height + 0.06]  # someone cleared it
+    robot.data.qvel[:] = 0
+    mujoco.mj_forward(robot.model, robot.data)
+    assert skills.run(robot, locate) is Status.SUCCESS
+    assert robot.time - start < skills.LOOK_TIME
+    assert np.linalg.norm(locate.observation.position - robot.world.position("cereal_bars")) < 1e-6
 
 
 def test_locate_reports_the_pose_of_a_visible_object(robot):

@@ -6,6 +6,7 @@ import pytest
 
 from robot_sim.perception import HeadCamera
 from robot_sim.scene import load_scene
+from robot_sim.skills import LOOK_TIME
 from robot_sim.world import World
 from tasks.cleanup import DEMONSTRATIONS, HERE, SCENE
 from tasks.cleanup.mission import jitter, run_mission
@@ -59,6 +60,8 @@ def test_synthetic_demonstrations_alone_plan_the_demonstrated_order_and_deadlock
     assert set(graph.edges) == {("cereal_bars", "soy_milk"), ("soy_milk", "rusk")}
     assert result.attempts[0].subtask == "cereal_bars" and result.attempts[0].reason == "not visible"
     assert {a.subtask for a in result.attempts} == {"cereal_bars"}
+    # each attempt looks for the bars for a moment: the three failures are spread in simulated time
+    assert [a.sim_time for a in result.attempts] == pytest.approx([LOOK_TIME, 2 * LOOK_TIME, 3 * LOOK_TIME], abs=0.03)
     assert not result.success and result.message.startswith("deadlock")
     assert "cereal_bars failed 3 times (not visible)" in result.message
     assert result.completed == () and result.objects_in_box == ()
