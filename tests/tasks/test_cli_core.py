@@ -1,6 +1,7 @@
 """The ``ttm learn`` and ``ttm infer`` commands, run as a user runs them."""
 
 import json
+import shutil
 import subprocess
 import sys
 
@@ -81,3 +82,12 @@ def test_bad_model_file_exits_2(tmp_path):
     assert r.returncode == 2 and "m.json" in r.stderr and "Traceback" not in r.stderr
     r = run_cli("infer", str(tmp_path / "missing.json"))
     assert r.returncode == 2 and "missing.json" in r.stderr
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz 'dot' not installed (apt-get install graphviz)")
+def test_dot_output_is_valid_graphviz(tmp_path):
+    model = tmp_path / "m.json"
+    main(["learn", "tasks/muesli/demonstrations", "-o", str(model)])
+    main(["infer", str(model), "--format", "dot", "-o", str(tmp_path / "s.dot")])
+    svg = subprocess.run(["dot", "-Tsvg", str(tmp_path / "s.dot")], capture_output=True, text=True, check=True).stdout
+    assert svg.count("<g id=\"clust") == 4 and "pour cutting_board" in svg
