@@ -37,6 +37,7 @@ import pathlib
 from dataclasses import dataclass, field, fields, replace
 from typing import Any, Callable, Sequence
 
+import networkx as nx
 import numpy as np
 
 from ttm.allen import DEFAULT_MARGIN, RELATIONS, Relation
@@ -83,12 +84,7 @@ def load_dataset(folder: str | pathlib.Path) -> Dataset:
     if not root.is_dir():
         raise InputError(f"{root}: not a dataset folder")
     gt_file = root / "ground_truth.json"
-    try:
-        truth = TaskStructure.from_dict(json.loads(gt_file.read_text(encoding="utf-8")))
-    except FileNotFoundError:
-        raise InputError(f"{gt_file}: missing (a dataset folder holds its ground truth as a ttm-structure/1 file)") from None
-    except (OSError, ValueError, KeyError, TypeError) as e:
-        raise InputError(f"{gt_file}: not a valid ttm-structure/1 ground truth: {e}") from None
+    truth = load_truth(gt_file)
     spec = load_spec(root / "spec.json") if (root / "spec.json").exists() else None
     if (root / "demonstrations").is_dir():
         demos = load_demonstrations(root / "demonstrations")
@@ -97,7 +93,42 @@ def load_dataset(folder: str | pathlib.Path) -> Dataset:
                  for d in load_demonstrations(f)]
     if len(demos) < 1:
         raise InputError(f"{root}: no demonstrations")
+    unseen = sorted({a for s in truth.subtasks for a in s.actions} - {a for d in demos for a in d.actions})
+    if unseen:
+        raise InputError(f"{gt_file}: action(s) {', '.join(map(repr, unseen))} appear in no demonstration of {root}")
     return Dataset(root.name, tuple(demos), truth, spec)
+
+
+def load_truth(path: str | pathlib.Path) -> TaskStructure:
+    """Read a ground-truth ``ttm-structure/1`` file and check that its subtask order is a DAG over its
+    subtasks.
+
+    Raises:
+        InputError: naming the file and what is wrong with it.
+    """
+    path = pathlib.Path(path)
+    what = "not a valid ttm-structure/1 ground truth"
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError(f"{path}: missing (a dataset folder holds its ground truth as a ttm-structure/1 file)") from None
+    except (OSError, ValueError) as e:
+        raise InputError(f"{path}: cannot read the ground truth: {e}") from None
+    if not isinstance(doc, dict):
+        raise InputError(f"{path}: {what}: expected a JSON object, got {type(doc).__name__}")
+    try:
+        truth = TaskStructure.from_dict(doc)
+    except KeyError as e:
+        raise InputError(f"{path}: {what}: missing {e}") from None
+    except (ValueError, TypeError, AttributeError, nx.NetworkXException) as e:
+        cyclic = isinstance(e, nx.NetworkXException)
+        raise InputError(f"{path}: {what}: {'cyclic subtask_relations' if cyclic else e}") from None
+    ids = {s.id for s in truth.subtasks}
+    for a, b in truth.precedence:
+        if a not in ids or b not in ids:
+            raise InputError(f"{path}: {what}: subtask relation {a} before {b} names no subtask "
+                             f"{a if a not in ids else b!r} (have {', '.join(sorted(ids))})")
+    return truth
 
 
 # --------------------------------------------------------------------------------------------------

@@ -1,6 +1,7 @@
 """ttm.evaluation: constraints and scores as issue 3 §3 defines them, the baselines' update rules, noise, and
 scenario bookkeeping (small data; the paper's figures are checked in tests/tasks/test_eval_acceptance.py)."""
 
+import json
 import pathlib
 
 import numpy as np
@@ -187,4 +188,38 @@ def test_load_dataset_errors_name_the_folder(tmp_path):
         load_dataset(tmp_path)
     (tmp_path / "ground_truth.json").write_text("{}")
     with pytest.raises(InputError, match="ttm-structure/1"):
+        load_dataset(tmp_path)
+
+
+def _truth_doc():
+    return json.loads((ROOT / "tasks" / "muesli" / "ground_truth.json").read_text())
+
+
+def _cyclic(d):
+    d["subtask_relations"] = [{"from": "S1", "relation": "before", "to": "S2"},
+                              {"from": "S2", "relation": "before", "to": "S1"}]
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda d: d.clear(), "not a ttm-structure/1 document"),
+    (lambda d: d["subtasks"][0].pop("actions"), "missing 'actions'"),
+    (lambda d: d.update(subtask_relations=[{"from": "S1", "relation": "before", "to": "S9"}]), "names no subtask 'S9'"),
+    (_cyclic, "cyclic subtask_relations"),
+    (lambda d: d["subtasks"][0]["actions"].append("fly kite"), "'fly kite' appear in no demonstration"),
+])
+def test_bad_ground_truth_is_an_input_error_naming_the_file(tmp_path, change, message):
+    doc = _truth_doc()
+    change(doc)
+    (tmp_path / "ground_truth.json").write_text(json.dumps(doc))
+    (tmp_path / "demonstrations").mkdir()
+    for f in sorted((ROOT / "tasks" / "muesli" / "demonstrations").glob("*.json"))[:3]:
+        (tmp_path / "demonstrations" / f.name).write_text(f.read_text())
+    with pytest.raises(InputError, match=message) as e:
+        load_dataset(tmp_path)
+    assert str(e.value).startswith(str(tmp_path / "ground_truth.json"))
+
+
+def test_ground_truth_that_is_not_an_object(tmp_path):
+    (tmp_path / "ground_truth.json").write_text("[]")
+    with pytest.raises(InputError, match="expected a JSON object, got list"):
         load_dataset(tmp_path)
