@@ -180,23 +180,54 @@ class TickLogVisitor(py_trees.visitors.VisitorBase):
         self.close()
 
 
+_SUBTASK_RECORDS = (("done", list), ("deferred", dict), ("attempts", dict), ("failures", dict), ("retries", int), ("precedence", list))
+
+
+def _check_node(i: str, node: typing.Any, behaviours: dict[str, typing.Any], where: str) -> None:
+    what = f"{where}: behaviour {i!r}"
+    if not isinstance(node, dict) or not all(k in node for k in ("id", "name", "status")):
+        raise InputError(f"{what} needs 'id', 'name' and 'status'")
+    if not isinstance(node["name"], str) or not isinstance(node.get("message", ""), str):
+        raise InputError(f"{what}: 'name' and 'message' must be strings")
+    if not isinstance(node["status"], str) or node["status"] not in {s.value for s in Status}:
+        raise InputError(f"{what} has an unknown status {node['status']!r}")
+    children = node.get("children", [])
+    if not isinstance(children, list) or not all(isinstance(c, str) for c in children):
+        raise InputError(f"{what}: 'children' must be a list of behaviour ids")
+    for child in children:
+        if child not in behaviours:
+            raise InputError(f"{what} has an unknown child {child!r}")
+    data = node.get("data", {})
+    if not isinstance(data, dict) or not isinstance(data.get("Feedback", ""), str):
+        raise InputError(f"{what}: 'data' must be an object (with a string 'Feedback')")
+    state = data.get("Subtasks")
+    if state is not None:
+        if not isinstance(state, dict) or not all(isinstance(state.get(k), t) for k, t in _SUBTASK_RECORDS):
+            raise InputError(f"{what}: 'data.Subtasks' needs {', '.join(k for k, _ in _SUBTASK_RECORDS)}")
+        if not all(isinstance(e, list) and len(e) == 2 for e in state["precedence"]):
+            raise InputError(f"{what}: 'data.Subtasks.precedence' must be [before, after] pairs")
+
+
 def _check_record(record: typing.Any, where: str) -> dict[str, typing.Any]:
     if not isinstance(record, dict):
         raise InputError(f"{where}: expected a JSON object, got {type(record).__name__}")
     for key, types in (("tick", int), ("root", str), ("behaviours", dict), ("visited_path", list)):
         if not isinstance(record.get(key), types) or isinstance(record.get(key), bool):
             raise InputError(f"{where}: missing or invalid {key!r} (not a tick log record)")
+    if not isinstance(record.get("tip"), (str, type(None))):
+        raise InputError(f"{where}: 'tip' must be a behaviour id or null")
     behaviours = record["behaviours"]
     for i, node in behaviours.items():
-        if not isinstance(node, dict) or not all(k in node for k in ("id", "name", "status")):
-            raise InputError(f"{where}: behaviour {i!r} needs 'id', 'name' and 'status'")
-        if node["status"] not in {s.value for s in Status}:
-            raise InputError(f"{where}: behaviour {i!r} has an unknown status {node['status']!r}")
-        for child in node.get("children", ()):
-            if child not in behaviours:
-                raise InputError(f"{where}: behaviour {i!r} has an unknown child {child!r}")
+        _check_node(i, node, behaviours, where)
     if record["root"] not in behaviours:
         raise InputError(f"{where}: the root {record['root']!r} is not among the behaviours")
+    seen, stack = set(), [record["root"]]
+    while stack:  # a tree: every behaviour below the root once (no cycle, no shared child)
+        i = stack.pop()
+        if i in seen:
+            raise InputError(f"{where}: behaviour {i!r} appears twice in the tree (not a tree)")
+        seen.add(i)
+        stack.extend(behaviours[i].get("children", ()))
     return record
 
 

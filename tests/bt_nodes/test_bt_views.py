@@ -102,6 +102,12 @@ def test_render_without_graphviz_is_a_one_line_usage_error(log_path, tmp_path, m
     assert not (tmp_path / "t.svg").exists()
 
 
+def _one_node(**node) -> str:
+    """A one-behaviour tick log line, with ``node`` overriding the behaviour's fields."""
+    behaviour = {"id": "1", "name": "r", "status": "RUNNING", **node}
+    return json.dumps({"tick": 0, "root": "1", "visited_path": [], "behaviours": {"1": behaviour}}) + "\n"
+
+
 @pytest.mark.parametrize(
     "content, message",
     [
@@ -110,6 +116,11 @@ def test_render_without_graphviz_is_a_one_line_usage_error(log_path, tmp_path, m
         ("{not json\n", "line 1: malformed JSON"),
         ('{"tick": 0}\n', "line 1: missing or invalid 'root'"),
         ('[1, 2]\n', "line 1: expected a JSON object, got list"),
+        (_one_node(children=["1"]), "line 1: behaviour '1' appears twice in the tree"),
+        (_one_node(name=5), "line 1: behaviour '1': 'name' and 'message' must be strings"),
+        (_one_node(status=["RUNNING"]), "line 1: behaviour '1' has an unknown status"),
+        (_one_node(children="2"), "line 1: behaviour '1': 'children' must be a list"),
+        (_one_node(data={"Subtasks": {"done": []}}), "line 1: behaviour '1': 'data.Subtasks' needs done, deferred"),
     ],
 )
 def test_bad_logs_exit_2_with_one_line(tmp_path, capsys, content, message):
