@@ -296,30 +296,48 @@ class Noise:
         values: dict[str, float] = {}
         for item in filter(None, (p.strip() for p in text.split(","))):
             key, sep, value = item.partition("=")
-            if not sep or key.strip() not in valid:
+            key = key.strip()
+            if not sep or key not in valid:
                 raise InputError(f"noise: bad item {item!r} (expected KEY=VALUE with KEY one of {', '.join(valid)})")
+            if key in values:
+                raise InputError(f"noise: {key} is given twice")
             try:
-                values[key.strip()] = float(value)
+                values[key] = float(value)
             except ValueError:
-                raise InputError(f"noise: {key.strip()} needs a number, got {value!r}") from None
+                raise InputError(f"noise: {key} needs a number, got {value!r}") from None
         return cls(**values)
 
     def to_text(self) -> str:
         return ",".join(f"{f.name}={getattr(self, f.name)}" for f in fields(self) if getattr(self, f.name))
 
 
-def apply_noise(dataset: Dataset, noise: Noise, seed: int = 0) -> tuple[Demonstration, ...]:
-    """The dataset's demonstrations with ``noise`` applied (a new tuple; the dataset is unchanged).
+def check_noise(dataset: Dataset, noise: Noise) -> None:
+    """Fail early when ``noise`` cannot be applied to ``dataset``.
 
     Raises:
         InputError: when erroneous demonstrations are asked for a dataset without a spec.
     """
+    if _n_erroneous(dataset, noise) and dataset.spec is None:
+        raise InputError(f"dataset {dataset.name}: noise errors=... needs the dataset's spec.json to generate erroneous demonstrations")
+
+
+def _n_erroneous(dataset: Dataset, noise: Noise) -> int:
+    return int(round(noise.errors * len(dataset.demonstrations)))
+
+
+def apply_noise(dataset: Dataset, noise: Noise, seed: int = 0) -> tuple[Demonstration, ...]:
+    """The dataset's demonstrations with ``noise`` applied (a new tuple; the dataset is unchanged).
+
+    ``errors`` replaces ``round(errors * n)`` of the ``n`` demonstrations, chosen at random.
+
+    Raises:
+        InputError: when erroneous demonstrations are asked for a dataset without a spec.
+    """
+    check_noise(dataset, noise)
     rng = np.random.default_rng([seed, 7919])
     demos = list(dataset.demonstrations)
-    n_err = int(round(noise.errors * len(demos)))
+    n_err = _n_erroneous(dataset, noise)
     if n_err:
-        if dataset.spec is None:
-            raise InputError(f"dataset {dataset.name}: noise errors=... needs the dataset's spec.json to generate erroneous demonstrations")
         for k in rng.choice(len(demos), n_err, replace=False):
             demos[k] = erroneous(dataset.spec, rng, demos[k].name)
     vocabulary = sorted({s.action for d in demos for s in _all(d)})
@@ -529,10 +547,12 @@ def evaluate(
         progress: called with (scenarios done, scenarios) as they finish.
 
     Raises:
-        InputError: for fewer than one scenario or an unusable noise setting.
+        InputError: for fewer than one scenario, a negative seed or an unusable noise setting.
     """
     if scenarios < 1:
         raise InputError(f"need at least one scenario, got {scenarios}")
+    if seed < 0:
+        raise InputError(f"the seed must be >= 0, got {seed}")
     demos = apply_noise(dataset, noise, seed) if noise.any else dataset.demonstrations
     obs = Observations.of(demos, margin)
     truth = Truth.of(dataset.truth)

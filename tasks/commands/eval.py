@@ -20,7 +20,8 @@ import time
 
 import tasks
 from tasks.cli import UsageError
-from ttm.evaluation import METHODS, Evaluation, Noise, evaluate, load_dataset
+from ttm.allen import DEFAULT_MARGIN
+from ttm.evaluation import METHODS, Evaluation, Noise, check_noise, evaluate, load_dataset
 from ttm.files import write_atomic
 from ttm.inference import InferenceParams
 
@@ -40,7 +41,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--plot", metavar="FILE.png", help="write Fig. 3 (per dataset) and Fig. 4 (all datasets) here")
     p.add_argument("--json", metavar="FILE", help="write the curves here (one object per dataset; an array for several)")
     p.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
-    p.add_argument("--margin", type=float, default=0.33, help="soft Allen margin in seconds (default 0.33)")
+    p.add_argument("--margin", type=float, default=DEFAULT_MARGIN,
+                   help=f"soft Allen margin in seconds (default {DEFAULT_MARGIN})")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     for f in dataclasses.fields(InferenceParams):
         p.add_argument(f"--{f.name.replace('_', '-')}", type=float, default=None, dest=f.name,
@@ -81,15 +83,21 @@ class ProgressBar:
 def run(args: argparse.Namespace) -> int:
     if args.scenarios < 1:
         raise UsageError(f"--scenarios must be >= 1, got {args.scenarios}")
+    if args.seed < 0:
+        raise UsageError(f"--seed must be >= 0, got {args.seed}")
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
-    for out in (args.plot, args.json):
+    for flag, out in (("--plot", args.plot), ("--json", args.json)):
+        if out and pathlib.Path(out).is_dir():
+            raise UsageError(f"{flag} {out}: is a folder; name the file to write")
         if out and not pathlib.Path(out).resolve().parent.is_dir():
             raise UsageError(f"{out}: the folder does not exist")
     noise = Noise.parse(args.noise)
     params = {f.name: getattr(args, f.name) for f in dataclasses.fields(InferenceParams) if getattr(args, f.name) is not None}
     InferenceParams(**params)  # bad values fail now, not in a worker
     datasets = [load_dataset(dataset_folder(name)) for name in args.datasets]
+    for ds in datasets:  # before any evaluation runs, not after the first dataset's
+        check_noise(ds, noise)
     results = []
     for ds in datasets:
         bar = None if args.quiet else ProgressBar(ds.name)

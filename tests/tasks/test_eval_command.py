@@ -44,8 +44,23 @@ def test_eval_of_a_folder_with_noise_and_two_datasets(tmp_path, capsys):
     (["eval", "muesli", "--json", "/no/such/folder/x.json"], "folder does not exist"),
     (["eval", "muesli", "--dominance", "2"], "dominance"),
     (["eval", str(ROOT / "tasks" / "cleanup")], "ground_truth.json"),
+    (["eval", "muesli", "--seed", "-1"], "--seed must be >= 0"),
+    (["eval", "muesli", "--json", str(ROOT / "tasks")], "is a folder"),
+    (["eval", "muesli", "--noise", "errors=0.1,errors=0.2"], "errors is given twice"),
 ])
 def test_bad_input_exits_2_with_one_line(argv, message, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_noise_a_later_dataset_cannot_take_fails_before_any_evaluation(tmp_path, capsys):
+    muesli = ROOT / "tasks" / "muesli"
+    (tmp_path / "ground_truth.json").write_text((muesli / "ground_truth.json").read_text())
+    (tmp_path / "demonstrations").mkdir()
+    for f in sorted((muesli / "demonstrations").glob("*.json"))[:10]:
+        (tmp_path / "demonstrations" / f.name).write_text(f.read_text())
+    assert main(["eval", "muesli", str(tmp_path), "--noise", "errors=0.1", "--quiet"]) == 2
+    captured = capsys.readouterr()
+    assert "spec.json" in captured.err and captured.err.count("\n") == 1
+    assert captured.out == ""  # muesli was not evaluated first

@@ -115,7 +115,7 @@ def test_noise_parse(text, expected):
     assert Noise.parse(text) == expected
 
 
-@pytest.mark.parametrize("text", ["errors", "errors=x", "wobble=1", "drop=1.5", "jitter=-1"])
+@pytest.mark.parametrize("text", ["errors", "errors=x", "wobble=1", "drop=1.5", "jitter=-1", "drop=0.1,drop=0.2"])
 def test_noise_parse_rejects(text):
     with pytest.raises(InputError):
         Noise.parse(text)
@@ -223,3 +223,9 @@ def test_ground_truth_that_is_not_an_object(tmp_path):
     (tmp_path / "ground_truth.json").write_text("[]")
     with pytest.raises(InputError, match="expected a JSON object, got list"):
         load_dataset(tmp_path)
+
+
+@pytest.mark.parametrize("kwargs, message", [({"scenarios": 0}, "at least one scenario"), ({"seed": -1}, "seed must be >= 0")])
+def test_evaluate_rejects_bad_arguments(motor, kwargs, message):
+    with pytest.raises(InputError, match=message):
+        evaluate(motor, workers=1, **kwargs)
