@@ -190,6 +190,8 @@ def load_scene(path: str | os.PathLike) -> Scene:
             doc = json.load(f)
     except OSError as e:
         raise SceneError(f"{source}: cannot read scene: {e.strerror or e}") from None
+    except UnicodeDecodeError as e:
+        raise SceneError(f"{source}: cannot read scene: not UTF-8 text ({e.reason} at byte {e.start})") from None
     except json.JSONDecodeError as e:
         raise SceneError(f"{source}: not JSON: {e.msg} at line {e.lineno} column {e.colno}") from None
     return scene_from_dict(doc, source)

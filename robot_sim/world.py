@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 
 from robot_sim.arm import SIDES, ArmIndex, arm_index
-from robot_sim.scene import Scene
+from robot_sim.scene import Scene, SceneError
 
 ROBOT_XML = pathlib.Path(__file__).parent / "assets" / "robot.xml"
 #: Collision bits: robot hands have contype 2 / conaffinity 1, so they touch the world but not each other.
@@ -28,7 +28,11 @@ def _look_at(pos: np.ndarray, target: np.ndarray) -> list[float]:
 
 
 def build_spec(scene: Scene) -> mujoco.MjSpec:
-    """The robot with the scene added: floor, table, box (static) and objects (free boxes), plus a view camera."""
+    """The robot with the scene added: floor, table, box (static) and objects (free boxes), plus a view camera.
+
+    Raises:
+        SceneError: for an object named like a body, geom or joint of the robot or the fixtures (``torso``).
+    """
     spec = mujoco.MjSpec.from_file(str(ROBOT_XML))
     spec.body("torso").pos = [scene.robot.base[0], scene.robot.base[1], 0.0]
     world = spec.worldbody
@@ -57,7 +61,10 @@ def build_spec(scene: Scene) -> mujoco.MjSpec:
     static(box, "box_left", [0, iy + w, h], [ix, w, h], brown)
     static(box, "box_right", [0, -(iy + w), h], [ix, w, h], brown)
 
+    taken = {e.name for e in (*spec.bodies, *spec.geoms, *spec.joints)}
     for name, place in scene.placements().items():
+        if name in taken:
+            raise SceneError(f"{scene.source}: object {name!r}: the name is taken by the robot or the world's fixtures; choose another")
         o = scene.object(name)
         body = world.add_body(name=name, pos=list(place.position), quat=[np.cos(place.yaw / 2), 0, 0, np.sin(place.yaw / 2)])
         body.add_freejoint(name=name)

@@ -67,15 +67,15 @@ def run(args: argparse.Namespace) -> int:
     from ttm.demonstration import load_demonstrations
     from ttm.errors import InputError
 
-    try:
-        scene = jitter(load_scene(args.scene or SCENE), args.seed)
-    except SceneError as e:
-        raise InputError(str(e)) from None
     demos = [d for path in (args.demos or [DEMONSTRATIONS]) for d in load_demonstrations(path)]
     if not demos:
         raise UsageError(f"--demos {' '.join(args.demos)}: no demonstrations found")
     recorder = Recorder(args.record) if args.record else None
-    robot = Robot(World(scene))
+    try:
+        scene = jitter(load_scene(args.scene or SCENE), args.seed)
+        robot = Robot(World(scene))  # building the world checks the object names against the robot's
+    except SceneError as e:
+        raise InputError(str(e)) from None
     callbacks = [recorder] if recorder else []
     viewer = None
     if args.viewer:

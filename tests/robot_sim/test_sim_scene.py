@@ -6,6 +6,7 @@ import random
 import pytest
 
 from robot_sim.scene import SceneError, load_scene
+from robot_sim.world import World
 
 
 def test_cleanup_scene_puts_the_milk_on_the_rusk(cleanup_path):
@@ -69,3 +70,18 @@ def test_jitter_moves_every_object_by_at_most_the_amount_and_keeps_stacks(cleanu
         milk_vs_rusk = [after["soy_milk"].position[i] - after["rusk"].position[i] - (before["soy_milk"].position[i] - before["rusk"].position[i]) for i in range(2)]
         assert max(map(abs, rusk_shift)) <= 0.01 and max(map(abs, milk_vs_rusk)) <= 0.01
         assert after["soy_milk"].position[2] == pytest.approx(before["soy_milk"].position[2])
+
+
+@pytest.mark.parametrize("name", ["torso", "r_j1", "box_front"])
+def test_an_object_named_like_a_part_of_the_robot_or_the_box_is_an_error_naming_it(tmp_path, cleanup_doc, name):
+    cleanup_doc["objects"][2]["name"] = name
+    scene = load_scene(_write(tmp_path, cleanup_doc))
+    with pytest.raises(SceneError, match=f"my_scene.json: object '{name}': the name is taken by the robot"):
+        World(scene)
+
+
+def test_a_file_that_is_not_text_is_a_scene_error(tmp_path):
+    path = tmp_path / "scene.json"
+    path.write_bytes(b"\xff\xfe\x00 not a scene")
+    with pytest.raises(SceneError, match="scene.json: cannot read scene: not UTF-8"):
+        load_scene(path)

@@ -60,6 +60,7 @@ def test_recorder_writes_an_animated_gif_of_the_moving_arm(tmp_path):
     [
         (["--scene", "{tmp}/missing.json"], "missing.json: cannot read scene"),
         (["--scene", "{tmp}/bad.json"], "bad.json: object 'soy_milk': unknown 'on' target 'toast'"),
+        (["--scene", "{tmp}/torso.json"], "torso.json: object 'torso': the name is taken by the robot"),
         (["--demos", "{tmp}/missing_demos"], "missing_demos"),
         (["--record", "{tmp}/out.avi"], "give a .gif or .mp4 file or a folder"),
         (["--record", "{tmp}/no/such/dir/out.gif"], "does not exist"),
@@ -69,6 +70,8 @@ def test_bad_input_exits_2_with_one_line_naming_it(tmp_path, capsys, argv, messa
     scene = json.loads(SCENE.read_text())
     scene["objects"][1]["on"] = "toast"
     (tmp_path / "bad.json").write_text(json.dumps(scene))
+    scene["objects"][1]["on"], scene["objects"][2]["name"] = "rusk", "torso"
+    (tmp_path / "torso.json").write_text(json.dumps(scene))
     assert main(["mission", "cleanup", *[a.format(tmp=tmp_path) for a in argv]]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("ttm mission: error:") and message in err and "Traceback" not in err
