@@ -29,7 +29,11 @@ def top_down(yaw: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Move:
-    """A straight-line move of the grip site with a smooth (cubic) time profile."""
+    """A straight-line move of the grip site with a smooth (cubic) time profile.
+
+    Attributes:
+        turn: the rotation vector from ``start_quat`` to ``end_quat`` (computed once per move).
+    """
 
     start_time: float
     duration: float
@@ -37,17 +41,14 @@ class Move:
     end_pos: np.ndarray
     start_quat: np.ndarray
     end_quat: np.ndarray
+    turn: np.ndarray
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Reference position and rotation matrix at time ``t``."""
         s = np.clip((t - self.start_time) / self.duration, 0.0, 1.0)
         s = s * s * (3 - 2 * s)
-        quat = np.empty(4)
-        # slerp by integrating the relative rotation vector
-        vel = np.empty(3)
-        mujoco.mju_subQuat(vel, self.end_quat, self.start_quat)
-        mujoco.mju_copy(quat, self.start_quat)
-        mujoco.mju_quatIntegrate(quat, vel, s)
+        quat = self.start_quat.copy()
+        mujoco.mju_quatIntegrate(quat, self.turn, s)  # slerp by integrating the relative rotation vector
         rot = np.empty(9)
         mujoco.mju_quat2Mat(rot, quat)
         return self.start_pos + s * (self.end_pos - self.start_pos), rot.reshape(3, 3)
@@ -88,10 +89,10 @@ class ArmController:
         t = self.data.time
         p0, r0 = self._move.at(t) if self._move else (self._hold_pos, self._hold_rot)
         q0, q1 = _quat(r0), _quat(rot)
-        vel = np.empty(3)
-        mujoco.mju_subQuat(vel, q1, q0)
-        duration = max(np.linalg.norm(pos - p0) / speed, np.linalg.norm(vel) / TURN_RATE, 0.2)
-        self._move = Move(t, duration, p0.copy(), np.asarray(pos, float).copy(), q0, q1)
+        turn = np.empty(3)
+        mujoco.mju_subQuat(turn, q1, q0)
+        duration = max(np.linalg.norm(pos - p0) / speed, np.linalg.norm(turn) / TURN_RATE, 0.2)
+        self._move = Move(t, duration, p0.copy(), np.asarray(pos, float).copy(), q0, q1, turn)
         return duration
 
     def stop(self) -> None:
