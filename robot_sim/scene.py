@@ -356,10 +356,19 @@ def _object(d: Any, where: str) -> SceneObject:
     return SceneObject(name=name, size=size, mass=mass, colour=colour, pose=pose, on=on, offset=offset)  # type: ignore[arg-type]
 
 
+def _section(d: Any, where: str, keys: tuple[str, ...]) -> dict:
+    """``d`` checked to be a JSON object with no key but ``keys`` (a section of the scene: table, box, robot)."""
+    expected = ", ".join(map(repr, keys))
+    if not isinstance(d, dict):
+        raise SceneError(f"{where}: expected an object with {expected}, got {d!r}")
+    unknown = set(d) - set(keys)
+    if unknown:
+        raise SceneError(f"{where}: unknown key(s) {', '.join(sorted(unknown))} (expected {expected})")
+    return d
+
+
 def _table(d: Any, where: str) -> Table:
-    if not isinstance(d, dict) or set(d) - {"centre", "size", "height"}:
-        raise SceneError(f"{where}: expected an object with 'centre', 'size', 'height'")
-    t = Table()
+    d, t = _section(d, where, ("centre", "size", "height")), Table()
     return Table(
         centre=_numbers(d.get("centre", list(t.centre)), 2, f"{where}: 'centre'"),  # type: ignore[arg-type]
         size=_numbers(d.get("size", list(t.size)), 2, f"{where}: 'size'", positive=True),  # type: ignore[arg-type]
@@ -368,9 +377,7 @@ def _table(d: Any, where: str) -> Table:
 
 
 def _box(d: Any, where: str) -> Box:
-    if not isinstance(d, dict) or set(d) - {"centre", "inner_size", "height", "wall"}:
-        raise SceneError(f"{where}: expected an object with 'centre', 'inner_size', 'height', 'wall'")
-    b = Box()
+    d, b = _section(d, where, ("centre", "inner_size", "height", "wall")), Box()
     return Box(
         centre=_numbers(d.get("centre", list(b.centre)), 2, f"{where}: 'centre'"),  # type: ignore[arg-type]
         inner_size=_numbers(d.get("inner_size", list(b.inner_size)), 2, f"{where}: 'inner_size'", positive=True),  # type: ignore[arg-type]
@@ -380,8 +387,7 @@ def _box(d: Any, where: str) -> Box:
 
 
 def _robot(d: Any, where: str) -> RobotStart:
-    if not isinstance(d, dict) or set(d) - {"base", "right", "left"}:
-        raise SceneError(f"{where}: expected an object with 'base', 'right', 'left'")
+    d = _section(d, where, ("base", "right", "left"))
     return RobotStart(
         base=_numbers(d.get("base", [0, 0]), 2, f"{where}: 'base'"),  # type: ignore[arg-type]
         right=_numbers(d["right"], 7, f"{where}: 'right'") if "right" in d else None,

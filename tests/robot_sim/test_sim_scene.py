@@ -40,6 +40,8 @@ def _write(tmp_path, doc) -> str:
         (lambda d: d["objects"].append(dict(d["objects"][2])), ["'cereal_bars' appears twice"]),
         (lambda d: d["objects"][1].update(pose=[0.4, 0.0]), ["'soy_milk'", "either 'pose' or 'on'"]),
         (lambda d: d.update(tabel={}), ["unknown key(s) tabel"]),
+        (lambda d: d["table"].update(hieght=0.7), ["table: unknown key(s) hieght (expected 'centre', 'size', 'height')"]),
+        (lambda d: d.update(box=[0.3, 0.4]), ["box: expected an object with 'centre', 'inner_size'"]),
     ],
 )
 def test_impossible_scenes_are_errors_naming_file_and_item(tmp_path, cleanup_doc, change, expected):
