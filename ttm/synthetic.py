@@ -211,46 +211,82 @@ class TaskSpec:
         """
         where = file or "task spec"
         try:
-            return _parse_spec(d, where)
+            return _parse_spec(d)
         except SpecError as e:
             raise SpecError(str(e) if str(e).startswith(where) else f"{where}: {e}") from None
         except (KeyError, TypeError, AttributeError, ValueError) as e:
             raise SpecError(f"{where}: malformed spec: {e!r}") from None
 
 
-def _parse_spec(d: Any, where: str) -> TaskSpec:
+def _parse_spec(d: Any) -> TaskSpec:
     if not isinstance(d, dict) or d.get("format") != SPEC_FORMAT:
         got = d.get("format") if isinstance(d, dict) else type(d).__name__
         raise SpecError(f"not a {SPEC_FORMAT} document (format: {got!r})")
     hands = _names(d.get("hands", ["left", "right"]), "hands")
-    subtasks = []
-    for i, s in enumerate(d["subtasks"]):
-        sname = _name(s["name"], f"subtask {i}: name")
-        actions = []
-        for j, a in enumerate(s["actions"]):
-            aw = f"subtask {sname!r}, action {j}"
-            obj = a.get("object")
-            actions.append(ActionSpec(
-                _name(a["verb"], f"{aw}: verb"), None if obj is None else _name(obj, f"{aw}: object"),
-                _names(a["hands"], f"{aw}: hands") if "hands" in a else hands, TimeSpec.from_json(a["duration"], aw),
-            ))
-        constraints = []
-        for j, c in enumerate(s.get("constraints", ())):
-            try:
-                rel = parse_relation(c["relation"])
-            except ValueError as e:
-                raise SpecError(f"subtask {sname!r}, constraint {j}: {e}") from None
-            constraints.append(FixedRelation(c["from"], rel, c["to"]))
-        subtasks.append(SubtaskSpec(sname, tuple(actions), tuple(constraints)))
+    subtasks = [_parse_subtask(s, i, hands) for i, s in enumerate(_list(_get(d, "subtasks", "spec"), "subtasks"))]
     precedence = []
-    for j, p in enumerate(d.get("precedence", ())):
-        if parse_relation(p.get("relation", "before")) is not Relation.BEFORE:
-            raise SpecError(f"precedence {j}: subtasks are related by 'before' only, got {p['relation']!r}")
-        precedence.append((p["from"], p["to"]))
-    kwargs = {k: float(d[k]) for k in ("clearance", "sync", "margin") if k in d}
+    for j, p in enumerate(_list(d.get("precedence", []), "precedence")):
+        pw = f"precedence {j}"
+        rel = _relation(_get(p, "relation", pw, "before"), pw)
+        if rel is not Relation.BEFORE:
+            raise SpecError(f"{pw}: subtasks are related by 'before' only, got {rel.value!r}")
+        precedence.append((_name(_get(p, "from", pw), f"{pw}: from"), _name(_get(p, "to", pw), f"{pw}: to")))
+    kwargs: dict[str, Any] = {k: _numbers([d[k]], k)[0] for k in ("clearance", "sync", "margin") if k in d}
     if "pause" in d:
         kwargs["pause"] = TimeSpec.from_json(d["pause"], "pause")
-    return TaskSpec(d["name"], hands, tuple(subtasks), tuple(precedence), **kwargs)
+    return TaskSpec(_name(_get(d, "name", "spec"), "name"), hands, tuple(subtasks), tuple(precedence), **kwargs)
+
+
+def _parse_subtask(s: Any, i: int, hands: tuple[str, ...]) -> SubtaskSpec:
+    name = _name(_get(s, "name", f"subtask {i}"), f"subtask {i}: name")
+    where = f"subtask {name!r}"
+    actions = []
+    for j, a in enumerate(_list(_get(s, "actions", where), f"{where}: actions")):
+        aw = f"{where}, action {j}"
+        obj = _get(a, "object", aw, None)
+        actions.append(ActionSpec(
+            _name(_get(a, "verb", aw), f"{aw}: verb"),
+            None if obj is None else _name(obj, f"{aw}: object"),
+            _names(_get(a, "hands", aw, list(hands)), f"{aw}: hands"),
+            TimeSpec.from_json(_get(a, "duration", aw), aw),
+        ))
+    constraints = []
+    for j, c in enumerate(_list(_get(s, "constraints", where, []), f"{where}: constraints")):
+        cw = f"{where}, constraint {j}"
+        source, target = (_get(c, key, cw) for key in ("from", "to"))
+        if not (isinstance(source, str) and isinstance(target, str)):
+            raise SpecError(f"{cw}: 'from' and 'to' must be action names, got {source!r} and {target!r}")
+        constraints.append(FixedRelation(source, _relation(_get(c, "relation", cw), cw), target))
+    return SubtaskSpec(name, tuple(actions), tuple(constraints))
+
+
+_REQUIRED = object()
+
+
+def _get(d: Any, key: str, where: str, default: Any = _REQUIRED) -> Any:
+    """``d[key]`` of the JSON object ``d`` (``default`` when it is absent and one is given)."""
+    if not isinstance(d, dict):
+        raise SpecError(f"{where}: expected an object, got {d!r}")
+    if key in d:
+        return d[key]
+    if default is _REQUIRED:
+        raise SpecError(f"{where}: missing {key!r}")
+    return default
+
+
+def _list(value: Any, where: str) -> list:
+    if not isinstance(value, list):
+        raise SpecError(f"{where} must be a list, got {value!r}")
+    return value
+
+
+def _relation(value: Any, where: str) -> Relation:
+    if not isinstance(value, str):
+        raise SpecError(f"{where}: the relation must be a name, got {value!r}")
+    try:
+        return parse_relation(value)
+    except ValueError as e:
+        raise SpecError(f"{where}: {e}") from None
 
 
 def _name(value: Any, where: str) -> str:

@@ -187,6 +187,13 @@ def test_one_hand_cannot_do_two_concurrent_threads():
         (lambda d: d.update(hands="left"), "hands must be a list"),
         (lambda d: d["subtasks"][0]["actions"][0].update(verb="pick up"), "verb must be a name"),
         (lambda d: d["subtasks"].append(copy.deepcopy(d["subtasks"][0])), "duplicate subtask"),
+        (lambda d: d["subtasks"][0]["actions"][1].pop("duration"), "subtask 'pour', action 1: missing 'duration'"),
+        (lambda d: d["subtasks"][1]["constraints"][0].pop("relation"), "subtask 'clear', constraint 0: missing 'relation'"),
+        (lambda d: d["subtasks"][1]["constraints"][0].update({"from": 3}), "constraint 0: 'from' and 'to' must be action names"),
+        (lambda d: d["subtasks"][1].update(actions={}), "subtask 'clear': actions must be a list"),
+        (lambda d: d.update(precedence=["pour before clear"]), "precedence 0: expected an object"),
+        (lambda d: d.update(name=7), "name must be a name"),
+        (lambda d: d.update(clearance="1"), "clearance: times must be finite numbers"),
     ],
 )
 def test_malformed_specs_name_the_fault(change, message):
