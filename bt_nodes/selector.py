@@ -171,8 +171,9 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
         hands: the robot's arms, shared by concurrent children.
 
     Raises:
-        ValueError: for duplicate child names, ``retries < 1``, or static constraints naming a subtask
-            that is no child.
+        ValueError: for duplicate child names, ``retries``, ``max_concurrent`` or ``hands`` below 1, static
+            constraints naming a subtask that is no child, or (with ``max_concurrent > 1``) a child that
+            declares more arms than ``hands``.
         TypeError: for constraints of another type.
     """
 
@@ -196,7 +197,13 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
         if isinstance(max_concurrent, bool) or not isinstance(max_concurrent, int) or max_concurrent < 1:
             raise ValueError(f"{name}: max_concurrent must be an integer >= 1, got {max_concurrent!r}")
         self.max_concurrent = max_concurrent
+        if isinstance(hands, bool) or not isinstance(hands, int) or hands < 1:
+            raise ValueError(f"{name}: hands must be an integer >= 1, got {hands!r}")
         self.hands = hands
+        if max_concurrent > 1:  # a child that needs more arms than the robot has could never start
+            greedy = [f"{c.name} ({hands_needed(c, hands)})" for c in self.children if hands_needed(c, hands) > hands]
+            if greedy:
+                raise ValueError(f"{name}: children need more than the robot's {_plural(hands, 'arm')}: {', '.join(greedy)}")
         self.namespace = namespace or default_namespace(name)
         self._blackboard = self.attach_blackboard_client(name=name, namespace=self.namespace)
         for key in RECORD_KEYS:

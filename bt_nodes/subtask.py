@@ -80,8 +80,14 @@ def subtask_tree(subtask: Subtask, skills: Skills, arms: typing.Sequence[str] = 
 
     Raises:
         MissingSkillError: for an action without a skill.
+        ValueError: for a subtask with more threads than the robot has arms (it could never start).
     """
     check_skills(TaskStructure(subtasks=(subtask,)), skills)
+    if len(subtask.threads) > len(arms):
+        raise ValueError(
+            f"subtask {subtask.name}: its {len(subtask.threads)} threads need as many arms, "
+            f"the robot has {len(arms)} ({', '.join(arms) or 'none'})"
+        )
     if len(subtask.threads) == 1:
         slot = HandSlot(subtask.name, arms)
         return Thread(subtask.name, slot, [_skill(a, skills, slot) for a in subtask.threads[0]])
@@ -135,6 +141,7 @@ def build_tree(
 
     Raises:
         MissingSkillError: naming every action without a skill.
+        ValueError: for a subtask with more threads than ``arms``.
     """
     check_skills(structure, skills)
     children = [subtask_tree(s, skills, arms) for s in structure.subtasks]

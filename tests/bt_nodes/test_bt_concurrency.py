@@ -1,6 +1,7 @@
 """Optional concurrency: ``max_concurrent=2`` runs two admissible subtasks at once, one per arm."""
 
 import networkx as nx
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from py_trees.common import Status
@@ -67,3 +68,12 @@ def test_concurrent_runs_respect_constraints_and_arms(data, graph):
             break
     assert sel.status == Status.SUCCESS
     assert_respects(graph, sel.done)
+
+
+def test_a_child_declaring_more_arms_than_the_robot_has_is_an_error_at_construction():
+    big = Leaf("big", [])
+    big.hands = 3
+    with pytest.raises(ValueError, match=r"children need more than the robot's 2 arms: big \(3\)"):
+        AdmissibleSubtaskSelector("task", nx.DiGraph(), [Leaf("a", []), big], max_concurrent=2, hands=2)
+    with pytest.raises(ValueError, match="hands must be an integer >= 1"):
+        AdmissibleSubtaskSelector("task", nx.DiGraph(), [Leaf("a", [])], max_concurrent=2, hands=0)

@@ -231,3 +231,11 @@ def test_a_skill_preferring_an_arm_the_robot_lacks_fails_with_a_reason():
     root = build_tree(TaskStructure(subtasks=(lift_drop("S1", "rusk"),)), {"lift": lift_third, "drop": world.skills()["drop"]}, retries=1)
     tick_until_done(root, world=world)
     assert root.feedback_message == "deadlock: rusk failed 1 time (no arm 'third' (arms: right, left))"
+
+
+@pytest.mark.parametrize("max_concurrent", [1, 2])
+def test_a_bimanual_subtask_on_a_one_armed_robot_is_an_error_at_build_time(max_concurrent):
+    """It could never start: its second thread would wait for an arm for ever."""
+    structure = TaskStructure(subtasks=(bimanual(Relation.EQUALS),))
+    with pytest.raises(ValueError, match=r"subtask milk: its 2 threads need as many arms, the robot has 1 \(right\)"):
+        build_tree(structure, World().skills(), arms=("right",), max_concurrent=max_concurrent)
