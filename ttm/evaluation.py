@@ -46,7 +46,7 @@ from ttm.errors import InputError
 from ttm.inference import infer
 from ttm.model import TemporalTaskModel
 from ttm.structure import FixedRelation, TaskStructure
-from ttm.synthetic import SpecError, SubtaskSpec, TaskSpec, demonstrate, load_spec, random_variant
+from ttm.synthetic import SpecError, TaskSpec, demonstrate, load_spec, random_variant
 
 METHODS = ("ttm", "version_space", "naive")
 Constraint = tuple[str, Relation, str]
@@ -223,7 +223,7 @@ class Observations:
         return cls(actions, counts)
 
     def to_constraints(self, relation_of: np.ndarray) -> frozenset[Constraint]:
-        """Constraints from an (n, n) array of relation indices of i to j (-1: none), upper triangle."""
+        """Constraints from an (n, n) array of relation indices of i to j (negative: none), upper triangle."""
         i, j = np.nonzero(np.triu(relation_of >= 0, 1))
         return frozenset((self.actions[a], RELATIONS[relation_of[a, b]], self.actions[b]) for a, b in zip(i, j))
 
@@ -240,8 +240,7 @@ def version_space_update(state: np.ndarray, counts: np.ndarray) -> np.ndarray:
     """
     shown = (counts > 0).sum(axis=2)
     seen_now = np.where(shown == 1, np.argmax(counts, axis=2), np.where(shown > 1, DROPPED, UNSEEN))
-    new = np.where(state == UNSEEN, seen_now, np.where((seen_now == UNSEEN) | (seen_now == state), state, DROPPED))
-    return new
+    return np.where(state == UNSEEN, seen_now, np.where((seen_now == UNSEEN) | (seen_now == state), state, DROPPED))
 
 
 def naive_relations(counts: np.ndarray) -> np.ndarray:
@@ -360,31 +359,34 @@ def erroneous(spec: TaskSpec, rng: np.random.Generator, name: str) -> Demonstrat
     options: list[tuple[int, int]] = [(i, j) for i, s in enumerate(spec.subtasks) for j in range(len(s.constraints))]
     options += [(-1, j) for j in range(len(spec.precedence))]
     for k in rng.permutation(len(options)):
-        i, j = options[k]
-        if i < 0:
-            a, b = spec.precedence[j]
-            flipped = spec.precedence[:j] + ((b, a),) + spec.precedence[j + 1:]
-            candidates = [lambda flipped=flipped: replace(spec, precedence=flipped)]
-        else:
-            s = spec.subtasks[i]
-            c = s.constraints[j]
-            candidates = []
-            for r in rng.permutation(len(RELATIONS)):
-                if RELATIONS[r] is c.relation:
-                    continue
-                cs = s.constraints[:j] + (FixedRelation(c.source, RELATIONS[r], c.target),) + s.constraints[j + 1:]
-                subs = spec.subtasks[:i] + (SubtaskSpec(s.name, s.actions, cs),) + spec.subtasks[i + 1:]
-                candidates.append(lambda subs=subs: replace(spec, subtasks=subs))
-        for make in candidates:
-            try:
-                wrong = make()
+        for change in _changes(spec, *options[k], rng):
+            try:  # the changed spec may not be realisable, or its demonstration not show the change
+                wrong = replace(spec, **change)
                 return demonstrate(wrong, random_variant(wrong, rng), rng, f"{name}_erroneous")
             except SpecError:
                 continue
     raise InputError(f"spec {spec.name}: no constraint can be violated")
 
 
+def _changes(spec: TaskSpec, i: int, j: int, rng: np.random.Generator) -> list[dict[str, Any]]:
+    """:func:`dataclasses.replace` arguments that each change one constraint of ``spec``: precedence ``j``
+    reversed (``i < 0``), or constraint ``j`` of subtask ``i`` set to every other relation, in random order."""
+    if i < 0:
+        a, b = spec.precedence[j]
+        return [{"precedence": spec.precedence[:j] + ((b, a),) + spec.precedence[j + 1:]}]
+    s = spec.subtasks[i]
+    c = s.constraints[j]
+    out = []
+    for r in rng.permutation(len(RELATIONS)):
+        if RELATIONS[r] is not c.relation:
+            cs = s.constraints[:j] + (FixedRelation(c.source, RELATIONS[r], c.target),) + s.constraints[j + 1:]
+            out.append({"subtasks": spec.subtasks[:i] + (replace(s, constraints=cs),) + spec.subtasks[i + 1:]})
+    return out
+
+
 def _corrupt(d: Demonstration, noise: Noise, rng: np.random.Generator, vocabulary: Sequence[str]) -> Demonstration:
+    """``d`` with segments dropped, boundaries jittered (each track kept free of overlaps) and spurious
+    segments of ``vocabulary`` added."""
     if not (noise.jitter or noise.drop or noise.spurious):
         return d
     tracks: dict[str, tuple[Segment, ...]] = {}
@@ -401,13 +403,13 @@ def _corrupt(d: Demonstration, noise: Noise, rng: np.random.Generator, vocabular
         tracks[track] = tuple(out)
     n_extra = rng.poisson(noise.spurious * len(_all(d))) if noise.spurious else 0
     names = list(tracks)
+    lo_all = min((s.start for s in _all(d)), default=0.0)  # spurious segments stay within the demonstration
+    hi_all = max((s.end for s in _all(d)), default=0.0)  # (no segments: no spurious ones either)
     for _ in range(n_extra):
         track = names[int(rng.integers(len(names)))]
         segs = tracks[track]
         length = float(rng.uniform(0.5, 2.0))
         bounds = [-math.inf] + [x for s in segs for x in (s.start, s.end)] + [math.inf]
-        lo_all = min((s.start for s in _all(d)), default=0.0)
-        hi_all = max((s.end for s in _all(d)), default=length)
         gaps = [(max(a, lo_all), min(b, hi_all)) for a, b in zip(bounds[::2], bounds[1::2])]
         gaps = [(a, b) for a, b in gaps if b - a > length + 0.2]
         if not gaps:
@@ -426,7 +428,7 @@ def _corrupt(d: Demonstration, noise: Noise, rng: np.random.Generator, vocabular
 
 @dataclass(frozen=True)
 class ScenarioResult:
-    """Per method, the scores after each added demonstration: arrays of shape (3, n_demos)."""
+    """The scores after each added demonstration: arrays of shape (methods, n_demos), rows in METHODS order."""
 
     precision: np.ndarray
     recall: np.ndarray
@@ -445,7 +447,7 @@ def run_scenario(
     """Add ``demos`` in ``order`` one at a time; after each, score every method (rows in METHODS order)."""
     params = params or {}
     n = len(order)
-    out = np.zeros((3, 3, n))  # (measure, method, step)
+    out = np.zeros((3, len(METHODS), n))  # (measure: precision, recall, correct; method; step)
     model = TemporalTaskModel(margin)
     space = np.full(obs.counts.shape[1:3], UNSEEN)
     counts = np.zeros(obs.counts.shape[1:])
@@ -455,7 +457,7 @@ def run_scenario(
         counts += obs.counts[k]
         results = (
             constraints(infer(model, **params)),
-            obs.to_constraints(np.where(space >= 0, space, -1)),
+            obs.to_constraints(space),
             obs.to_constraints(naive_relations(counts)),
         )
         for m, inferred in enumerate(results):
@@ -494,7 +496,13 @@ class Evaluation:
                 "methods": {m: c.to_dict() for m, c in self.methods.items()}}
 
     def at(self, method: str, n_demos: int) -> dict[str, float]:
-        """The measures of ``method`` after ``n_demos`` demonstrations (clipped to the last)."""
+        """The measures of ``method`` after ``n_demos`` demonstrations (more than there are: the last).
+
+        Raises:
+            ValueError: for ``n_demos`` < 1.
+        """
+        if n_demos < 1:
+            raise ValueError(f"n_demos counts from 1, got {n_demos}")
         c = self.methods[method]
         i = min(n_demos, len(c.n_demos)) - 1
         return {f.name: getattr(c, f.name)[i] for f in fields(c)}

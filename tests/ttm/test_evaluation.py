@@ -176,6 +176,11 @@ def test_processes_give_the_same_curves_as_one(motor):
     one = evaluate(small, scenarios=4, seed=2, workers=1)
     two = evaluate(small, scenarios=4, seed=2, workers=2)
     assert one.to_dict() == two.to_dict()
+    curve = one.methods["ttm"]
+    assert one.at("ttm", 3)["recall_mean"] == curve.recall_mean[2]
+    assert one.at("ttm", 1000)["n_demos"] == 24  # past the end: the last
+    with pytest.raises(ValueError, match="from 1"):
+        one.at("ttm", 0)
     doc = one.to_dict()
     assert set(doc) == {"dataset", "scenarios", "methods"} and set(doc["methods"]) == set(METHODS)
     for curve in doc["methods"].values():
