@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import random
+from collections import Counter
 import time
 import typing
 
@@ -22,10 +23,10 @@ from robot_sim.robot import Robot
 from robot_sim.scene import Scene
 from robot_sim.world import World
 from tasks.cleanup.skills import SkillEvent, skill_library
-from ttm.demonstration import Demonstration
+from ttm.demonstration import Demonstration, split_action
 from ttm.inference import infer
 from ttm.model import TemporalTaskModel
-from ttm.structure import TaskStructure
+from ttm.structure import Subtask, TaskStructure
 
 #: Simulated seconds after which an unfinished mission fails.
 MAX_SIM_TIME = 120.0
@@ -57,7 +58,8 @@ class MissionResult:
         attempts: subtask attempts in the order they ended (``sim_time`` from the start of the mission).
         completed: the objects of the subtasks done, in order.
         objects_in_box: objects inside the box at the end, judged by their simulated positions.
-        constraint_violations: subtasks done before a predecessor the model requires (``"rusk before soy_milk"``).
+        constraint_violations: the model's constraints the order of ``completed`` broke (``"soy_milk before rusk"``
+            when the rusk was done first, or without the soy milk).
         sim_time_s, wall_time_s: simulated and wall-clock duration of the run (learning included).
         loop_wall_s: wall-clock time of the control loop alone (ticks, skills, IK, perception, physics).
         ticks: behaviour-tree ticks.
@@ -104,12 +106,19 @@ def jitter(scene: Scene, seed: int | None, amount: float = JITTER) -> Scene:
     return scene if seed is None else scene.jittered(random.Random(seed), amount)
 
 
+def _object_of(subtask: Subtask) -> str:
+    """The object most of the subtask's actions handle (its name, unless names had to be made unique)."""
+    objects = Counter(o for o in (split_action(a)[1] for a in subtask.actions) if o)
+    return min(objects, key=lambda o: (-objects[o], o)) if objects else subtask.name
+
+
 class _AttemptTracker:
     """Turns the selector's records (attempts, done, failures, running) into attempt records, tick by tick."""
 
     def __init__(self, structure: TaskStructure, start: float):
         self.start = start
-        self.objects = {s.name: s.name for s in structure.subtasks}
+        self.actions = {s.name: frozenset(s.actions) for s in structure.subtasks}
+        self.objects = {s.name: _object_of(s) for s in structure.subtasks}
         self.closed: dict[str, int] = {}
         self.attempts: list[Attempt] = []
 
@@ -119,7 +128,7 @@ class _AttemptTracker:
             while self.closed.get(name, 0) < finished:
                 self.closed[name] = self.closed.get(name, 0) + 1
                 success = name in selector.done and self.closed[name] == finished
-                last = next((e for e in reversed(events) if e.object == self.objects[name]), None)
+                last = next((e for e in reversed(events) if e.action in self.actions[name]), None)
                 self.attempts.append(
                     Attempt(name, self.objects[name], last.hand if last else None, "success" if success else "failure",
                             "" if success else selector.failures.get(name, ""),
@@ -128,7 +137,7 @@ class _AttemptTracker:
 
 
 def violations(structure: TaskStructure, done: typing.Sequence[str]) -> list[str]:
-    """Every pair ``b before a`` of the model broken by the order ``done`` (subtask names)."""
+    """Every constraint ``a before b`` of the model (transitively) that the order ``done`` (subtask names) broke."""
     closure = structure.precedence_graph(closure=True, names=True)
     position = {n: i for i, n in enumerate(done)}
     return [
@@ -185,8 +194,8 @@ def run_mission(
             tracker.update(root, robot, events)
             if on_tick:
                 on_tick(robot)
-            if on_tree_change and _signature(root) != signature:
-                signature = _signature(root)
+            if on_tree_change and (now := _signature(root)) != signature:
+                signature = now
                 on_tree_change(root)
             if root.status in (Status.SUCCESS, Status.FAILURE):
                 message = root.feedback_message

@@ -105,3 +105,12 @@ def test_jitter_is_reproducible_and_none_keeps_the_scene():
     assert jitter(base, None) is base
     rng_check = base.jittered(random.Random(5), 0.01)
     assert rng_check.placements() == a.placements()
+
+
+def test_violations_name_the_broken_constraint(default_demos):
+    from tasks.cleanup.mission import learn, violations
+
+    structure = learn(default_demos)  # soy milk before rusk
+    assert violations(structure, ["soy_milk", "cereal_bars", "rusk"]) == []
+    assert violations(structure, ["rusk", "soy_milk"]) == ["soy_milk before rusk"]
+    assert violations(structure, ["cereal_bars", "rusk"]) == ["soy_milk before rusk"]
