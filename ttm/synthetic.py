@@ -94,6 +94,8 @@ class TimeSpec:
             nums = _numbers(value["choices"], where)
             if not nums:
                 raise SpecError(f"{where}: 'choices' is empty")
+            if len(set(nums)) != len(nums):  # a repeat would count (and generate) the same variant twice
+                raise SpecError(f"{where}: 'choices' repeats a value: {value['choices']}")
             return cls(min(nums), max(nums), tuple(nums))
         if isinstance(value, list) and len(value) == 2:
             low, high = _numbers(value, where)
@@ -149,7 +151,15 @@ class SubtaskSpec:
     constraints: tuple[FixedRelation, ...] = ()
 
     def action(self, name: str) -> ActionSpec:
-        return next(a for a in self.actions if a.name == name)
+        """The action called ``name``.
+
+        Raises:
+            KeyError: when the subtask has none.
+        """
+        for a in self.actions:
+            if a.name == name:
+                return a
+        raise KeyError(f"subtask {self.name!r} has no action {name!r}")
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -187,7 +197,15 @@ class TaskSpec:
         _validate(self)
 
     def subtask(self, name: str) -> SubtaskSpec:
-        return next(s for s in self.subtasks if s.name == name)
+        """The subtask called ``name``.
+
+        Raises:
+            KeyError: when the task has none.
+        """
+        for s in self.subtasks:
+            if s.name == name:
+                return s
+        raise KeyError(f"task {self.name!r} has no subtask {name!r} (have {', '.join(x.name for x in self.subtasks)})")
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -340,8 +358,8 @@ def _validate(spec: TaskSpec) -> None:
                 raise SpecError(f"precedence {a!r} before {b!r}: no subtask {x!r} (have {', '.join(names)})")
     g = _precedence_graph(spec)
     if not nx.is_directed_acyclic_graph(g):
-        cycle = " -> ".join(a for a, _ in nx.find_cycle(g))
-        raise SpecError(f"cyclic precedence between subtasks: {cycle} -> {nx.find_cycle(g)[0][0]}")
+        cycle = [a for a, _ in nx.find_cycle(g)]
+        raise SpecError(f"cyclic precedence between subtasks: {' -> '.join(cycle + cycle[:1])}")
 
 
 def _validate_subtask(spec: TaskSpec, s: SubtaskSpec) -> None:
@@ -478,6 +496,9 @@ def hand_assignments(spec: TaskSpec, subtask: str) -> list[dict[str, str]]:
 
     A thread (a ``meets`` chain) goes to one hand all its actions allow; two threads of one hand must be
     ordered by the constraints, whatever the discrete duration choices.
+
+    Raises:
+        KeyError: for a subtask the spec does not have.
     """
     s = spec.subtask(subtask)
     threads = _threads(s)
@@ -553,11 +574,14 @@ def random_variant(spec: TaskSpec, rng: np.random.Generator, order: Sequence[str
     """A uniformly drawn valid variant (with ``order`` given, one of that order).
 
     Raises:
-        SpecError: for an order the precedence does not admit.
+        SpecError: for an order that is not one of the subtasks each once, or that the precedence does not
+            admit.
     """
     admissible = orderings(spec)
     if order is None:
         order = admissible[int(rng.integers(len(admissible)))]
+    elif sorted(order) != sorted(s.name for s in spec.subtasks):
+        raise SpecError(f"order {' -> '.join(order)}: need each of the subtasks {', '.join(s.name for s in spec.subtasks)} once")
     elif tuple(order) not in admissible:
         raise SpecError(f"order {' -> '.join(order)} violates the precedence {spec.precedence}")
     hands, durs = {}, {}
@@ -652,9 +676,11 @@ def sample_demonstrations(spec: TaskSpec, n: int, seed: int = 0) -> list[Demonst
 
 
 def ground_truth(spec: TaskSpec) -> TaskStructure:
-    """The structure perfect inference would give: the spec's subtasks with their stated relations (as basic
-    relations) and the precedence as its transitive reduction. Subtask ids are S1.. in spec order, names the
-    spec's subtask names."""
+    """The structure perfect inference would give for ``spec``.
+
+    Its subtasks are the spec's (ids ``S1``.. in spec order, names the spec's subtask names), each with its
+    stated relations written with basic relations; its precedence is the transitive reduction of the spec's.
+    """
     ids = {s.name: f"S{i + 1}" for i, s in enumerate(spec.subtasks)}
     subtasks = []
     for s in spec.subtasks:

@@ -6,6 +6,7 @@ import itertools
 import json
 import pathlib
 
+import numpy as np
 import pytest
 
 from ttm.allen import relate
@@ -20,6 +21,7 @@ from ttm.synthetic import (
     hand_assignments,
     load_spec,
     orderings,
+    random_variant,
     sample_demonstrations,
     valid_demonstrations,
 )
@@ -194,6 +196,7 @@ def test_one_hand_cannot_do_two_concurrent_threads():
         (lambda d: d.update(precedence=["pour before clear"]), "precedence 0: expected an object"),
         (lambda d: d.update(name=7), "name must be a name"),
         (lambda d: d.update(clearance="1"), "clearance: times must be finite numbers"),
+        (lambda d: d["subtasks"][1]["actions"][0].update(duration={"choices": [1, 2, 1]}), "repeats a value"),
     ],
 )
 def test_malformed_specs_name_the_fault(change, message):
@@ -202,6 +205,20 @@ def test_malformed_specs_name_the_fault(change, message):
     with pytest.raises(SpecError, match=message) as e:
         TaskSpec.from_dict(d, "spec.json")
     assert isinstance(e.value, InputError) and str(e.value).startswith("spec.json")
+
+
+def test_unknown_names_and_bad_orders_are_named():
+    spec = TaskSpec.from_dict(spec_dict(precedence=[{"from": "pour", "relation": "before", "to": "clear"}]))
+    with pytest.raises(KeyError, match="no subtask 'wash'"):
+        hand_assignments(spec, "wash")
+    with pytest.raises(KeyError, match="no action 'drop cup'"):
+        spec.subtask("clear").action("drop cup")
+    rng = np.random.default_rng(0)
+    with pytest.raises(SpecError, match="violates the precedence"):
+        random_variant(spec, rng, ("clear", "pour"))
+    with pytest.raises(SpecError, match="each of the subtasks pour, clear once"):
+        random_variant(spec, rng, ("pour", "wash"))
+    assert random_variant(spec, rng, ("pour", "clear")).order == ("pour", "clear")
 
 
 def test_spec_round_trips_through_json():
