@@ -189,8 +189,10 @@ def run_mission(
     loop = time.perf_counter()
     try:
         while True:
-            tree.tick()
+            tree.tick()  # the skills decide and set targets ...
             ticks += 1
+            if root.status == Status.RUNNING:
+                robot.tick()  # ... and the robot moves for one control tick
             tracker.update(root, robot, events)
             if on_tick:
                 on_tick(robot)

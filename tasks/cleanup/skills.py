@@ -2,9 +2,11 @@
 
 They live here, not in ``bt_nodes``, because ``bt_nodes`` must not know ``robot_sim``. Each behaviour owns
 one :class:`robot_sim.skills.Skill`: ``initialise`` creates it for the arm its thread acquired, ``update``
-steps it and advances the simulation by one control tick (a bounded number of physics steps, never
-blocking), ``terminate(INVALID)`` cancels it, and ``feedback_message`` says what it does or, on FAILURE,
-why (``"not visible"``, ``"blocked: soy_milk on top"``, ...), which the selector records as the reason.
+steps it (decides and sets the arm's targets, never blocking), ``terminate(INVALID)`` cancels it, and
+``feedback_message`` says what it does or, on FAILURE, why (``"not visible"``, ``"blocked: soy_milk on
+top"``, ...), which the selector records as the reason. The caller owns the clock: after every tree tick it
+advances the robot by one control tick (:meth:`robot_sim.robot.Robot.tick`), so that skills running at once
+(one per arm) share one control tick instead of each advancing the simulation.
 """
 
 from __future__ import annotations
@@ -71,7 +73,6 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
         assert self.skill is not None
         status = self.skill.step()
         if status is sim_skills.Status.RUNNING:
-            self.robot.tick()
             self.feedback_message = f"{self.name}: {self.skill.phase}"
         elif status is sim_skills.Status.FAILURE:
             self.feedback_message = self.skill.reason

@@ -61,7 +61,9 @@ def test_synthetic_demonstrations_alone_plan_the_demonstrated_order_and_deadlock
     assert result.attempts[0].subtask == "cereal_bars" and result.attempts[0].reason == "not visible"
     assert {a.subtask for a in result.attempts} == {"cereal_bars"}
     # each attempt looks for the bars for a moment: the three failures are spread in simulated time
-    assert [a.sim_time for a in result.attempts] == pytest.approx([LOOK_TIME, 2 * LOOK_TIME, 3 * LOOK_TIME], abs=0.03)
+    times = [a.sim_time for a in result.attempts]
+    assert times[0] == pytest.approx(LOOK_TIME, abs=0.01)
+    assert all(later - earlier >= LOOK_TIME - 1e-6 for earlier, later in zip(times, times[1:])), times
     assert not result.success and result.message.startswith("deadlock")
     assert "cereal_bars failed 3 times (not visible)" in result.message
     assert result.completed == () and result.objects_in_box == ()
@@ -114,3 +116,22 @@ def test_violations_name_the_broken_constraint(default_demos):
     assert violations(structure, ["soy_milk", "cereal_bars", "rusk"]) == []
     assert violations(structure, ["rusk", "soy_milk"]) == ["soy_milk before rusk"]
     assert violations(structure, ["cereal_bars", "rusk"]) == ["soy_milk before rusk"]
+
+
+def test_skill_behaviours_leave_the_clock_to_the_mission_loop():
+    """Two skills ticked in one tree tick (one per arm) must not advance the simulation twice."""
+    from bt_nodes import HandSlot
+    from robot_sim.robot import Robot
+    from tasks.cleanup.skills import skill_library
+
+    robot = Robot(World(load_scene(SCENE)))
+    lift = skill_library(robot, [])["lift"]
+    right, left = HandSlot("a"), HandSlot("b")
+    right.side, left.side = "right", "left"
+    behaviours = [lift("lift soy_milk", "soy_milk", right), lift("lift rusk", "rusk", left)]
+    t = robot.time
+    for b in behaviours:
+        b.tick_once()
+    assert robot.time == t
+    assert behaviours[0].status.value == "RUNNING" and behaviours[0].feedback_message == "lift soy_milk: approach"
+    assert behaviours[1].status.value == "FAILURE" and behaviours[1].feedback_message == "blocked: soy_milk on top"
