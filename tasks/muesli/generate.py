@@ -3,9 +3,10 @@
 The 60 demonstrations follow the 60 subtask sequences of the paper's Table V exactly (17, 15, 10, 8, 5, 3,
 1, 1), in table order (``take_00`` .. ``take_59``); hands (mirrored or not, per subtask) and times are
 drawn from the spec with a seeded generator. The spec (``spec.json``) is the action design: per subtask a
-``meets`` thread on one object and a ``hold`` in the other hand containing the effective action; ``hold bowl``
-recurs in the three pour subtasks. Ground truth: cut banana before pour banana and nothing else between
-subtasks, plus the intra-subtask relations of the spec.
+``meets`` thread on one object (lift, then pour or hold, then place) and a ``hold`` that contains the
+effective action of the other hand: ``hold bowl`` during each pour (it recurs in the three pour subtasks),
+and the thread's own ``hold banana`` during ``cut banana``. Ground truth: cut banana before pour banana and
+nothing else between subtasks, plus the intra-subtask relations of the spec.
 """
 
 from __future__ import annotations
