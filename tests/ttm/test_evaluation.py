@@ -29,6 +29,7 @@ from ttm.evaluation import (
     score,
     version_space_update,
 )
+from ttm.model import TemporalTaskModel
 from ttm.structure import FixedRelation, Subtask, TaskStructure
 from ttm.synthetic import violations
 
@@ -106,6 +107,12 @@ def test_observations_count_like_the_model():
     i, j = obs.actions.index("hold bowl"), obs.actions.index("pour milk")
     # hold bowl occurs three times per demonstration: once containing pour milk, twice before or after it
     assert obs.counts[0, i, j].sum() == 3 and obs.counts[0, i, j, C.index] == 1
+    model = TemporalTaskModel()  # summed over the demonstrations, the counts are the model's
+    for d in ds.demonstrations[:2]:
+        model.add(d)
+    arr = model.arrays()
+    ix = [obs.actions.index(a) for a in arr.actions]
+    assert len(ix) == len(obs.actions) and np.array_equal(obs.counts.sum(axis=0)[np.ix_(ix, ix)], arr.frequencies)
 
 
 @pytest.mark.parametrize("text, expected", [

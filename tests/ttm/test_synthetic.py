@@ -24,6 +24,7 @@ from ttm.synthetic import (
     random_variant,
     sample_demonstrations,
     valid_demonstrations,
+    violations,
 )
 
 ROOT = pathlib.Path(__file__).parents[2]
@@ -260,11 +261,9 @@ def test_muesli_files_follow_table_v():
         order = tuple(EFFECTIVE[s.action] for _, s in d.segments if s.action in EFFECTIVE)
         counts[order] = counts.get(order, 0) + 1
     assert counts == TABLE_V
-    # both hand assignments occur, and every demonstration satisfies the spec's constraints
-    spec = load_spec(MUESLI / "spec.json")
-    from ttm.synthetic import violations
-
+    spec = load_spec(MUESLI / "spec.json")  # every demonstration satisfies the spec's constraints
     assert all(violations(spec, d) == [] for d in demos)
+    # both hand assignments occur
     cut_hands = {next(t for t, segs in d.tracks.items() if any(s.action == "cut banana" for s in segs)) for d in demos}
     assert cut_hands == {"left", "right"}
 
@@ -296,7 +295,8 @@ def test_motor_valid_set_has_216_demonstrations():
     assert count_valid(spec) == 2 * 2 * 2 * 3 * 3 * 3 == 216
     demos = load_demonstrations(MOTOR / "demonstrations")
     assert len(demos) == 216
-    assert all(check(spec, d) is None for d in demos)
+    for d in demos:
+        check(spec, d)
     firsts = {d.segments[0][1].action for d in demos}  # the hold starts each subtask; both come first
     assert firsts == {"hold motor", "hold gearbox"}
 
