@@ -156,10 +156,7 @@ class SubtaskSpec:
         Raises:
             KeyError: when the subtask has none.
         """
-        for a in self.actions:
-            if a.name == name:
-                return a
-        raise KeyError(f"subtask {self.name!r} has no action {name!r}")
+        return _named(self.actions, name, f"subtask {self.name!r} has no action")
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -202,10 +199,7 @@ class TaskSpec:
         Raises:
             KeyError: when the task has none.
         """
-        for s in self.subtasks:
-            if s.name == name:
-                return s
-        raise KeyError(f"task {self.name!r} has no subtask {name!r} (have {', '.join(x.name for x in self.subtasks)})")
+        return _named(self.subtasks, name, f"task {self.name!r} has no subtask")
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -234,6 +228,14 @@ class TaskSpec:
             raise SpecError(str(e) if str(e).startswith(where) else f"{where}: {e}") from None
         except (KeyError, TypeError, AttributeError, ValueError) as e:
             raise SpecError(f"{where}: malformed spec: {e!r}") from None
+
+
+def _named(items: Sequence[Any], name: str, missing: str) -> Any:
+    """The item of ``items`` whose ``.name`` is ``name``; else KeyError: ``missing 'name' (have ...)``."""
+    for x in items:
+        if x.name == name:
+            return x
+    raise KeyError(f"{missing} {name!r} (have {', '.join(x.name for x in items)})")
 
 
 def _parse_spec(d: Any) -> TaskSpec:
