@@ -80,23 +80,16 @@ class Skill:
     """
 
     timeout = 10.0
+    #: The phase a skill starts in.
+    first_phase = "start"
 
     def __init__(self, robot: Robot, name: str, hand: str | None = None):
         self.robot, self.object, self.hand = robot, name, hand
         self.status = Status.RUNNING
         self.reason = ""
-        self.phase = "start"
+        self.phase = self.first_phase
         self.started: float | None = None
         self._phase_start = 0.0
-
-    @property
-    def feedback(self) -> str:
-        """One line on what the skill does or why it failed."""
-        if self.status is Status.FAILURE:
-            return f"{self.object} {self.reason}"
-        if self.status is Status.SUCCESS:
-            return f"{self.object} done"
-        return f"{self.object}: {self.phase}"
 
     def step(self) -> Status:
         """Decide and set targets for this control tick; never advances the simulation."""
@@ -169,13 +162,13 @@ class Locate(Skill):
     """Look for an object with the head camera, for up to :data:`LOOK_TIME`; on SUCCESS ``observation`` holds its pose."""
 
     timeout = 1.0
+    first_phase = "looking"
 
     def __init__(self, robot: Robot, name: str):
         super().__init__(robot, name)
         self.observation: Observation | None = None
 
     def _step(self, now: float) -> None:
-        self.phase = "looking"
         obs = self._look()
         if obs is None:
             return
@@ -207,11 +200,12 @@ class Lift(Skill):
     """
 
     timeout = LIFT_TIMEOUT
+    first_phase = "looking"
 
     def _step(self, now: float) -> None:
         getattr(self, "_" + self.phase)()
 
-    def _start(self) -> None:
+    def _looking(self) -> None:
         obs = self._look()
         if obs is None:
             return

@@ -128,10 +128,11 @@ def test_skill_behaviours_leave_the_clock_to_the_mission_loop():
     lift = skill_library(robot, [])["lift"]
     right, left = HandSlot("a"), HandSlot("b")
     right.side, left.side = "right", "left"
-    behaviours = [lift("lift soy_milk", "soy_milk", right), lift("lift rusk", "rusk", left)]
+    behaviours = [lift("lift soy_milk", "soy_milk", right), lift("lift rusk", "rusk", left), lift("lift cereal_bars", "cereal_bars", left)]
     t = robot.time
     for b in behaviours:
         b.tick_once()
     assert robot.time == t
     assert behaviours[0].status.value == "RUNNING" and behaviours[0].feedback_message == "lift soy_milk: approach"
     assert behaviours[1].status.value == "FAILURE" and behaviours[1].feedback_message == "blocked: soy_milk on top"
+    assert behaviours[2].status.value == "RUNNING" and behaviours[2].feedback_message == "lift cereal_bars: looking"

@@ -30,7 +30,7 @@ def test_failed_mission_exits_1_with_tree_log_and_frames(tmp_path, capsys):
     records = read_tick_log(log)
     assert records and records[-1]["behaviours"][records[-1]["root"]]["status"] == "FAILURE"
     pngs = sorted(frames.glob("frame_*.png"))
-    assert len(pngs) >= 5  # 10 frames per simulated second of the 0.5 s the world settles after the deadlock
+    assert len(pngs) >= 20  # 10 frames per simulated second: three looks of 0.5 s, then 0.5 s of settling
 
 
 def test_recorder_writes_an_animated_gif_of_the_moving_arm(tmp_path):
