@@ -77,6 +77,9 @@ def load_dataset(folder: str | pathlib.Path) -> Dataset:
     """Read a dataset folder: ``ground_truth.json``, optional ``spec.json`` and the demonstrations in
     ``demonstrations/`` (or, without that folder, every other ``.json`` file of the folder).
 
+    Every ground-truth action must occur in the demonstrations, and a spec must have the ground truth's
+    actions.
+
     Raises:
         InputError: naming the folder or file at fault.
     """
@@ -93,9 +96,16 @@ def load_dataset(folder: str | pathlib.Path) -> Dataset:
                  for d in load_demonstrations(f)]
     if len(demos) < 1:
         raise InputError(f"{root}: no demonstrations")
-    unseen = sorted({a for s in truth.subtasks for a in s.actions} - {a for d in demos for a in d.actions})
+    truth_actions = {a for s in truth.subtasks for a in s.actions}
+    unseen = sorted(truth_actions - {a for d in demos for a in d.actions})
     if unseen:
         raise InputError(f"{gt_file}: action(s) {', '.join(map(repr, unseen))} appear in no demonstration of {root}")
+    spec_actions = {a.name for s in spec.subtasks for a in s.actions} if spec else truth_actions
+    if spec_actions != truth_actions:
+        raise InputError(
+            f"{root / 'spec.json'}: not the spec of {gt_file.name}: actions only in the spec: "
+            f"{sorted(spec_actions - truth_actions)}, only in the ground truth: {sorted(truth_actions - spec_actions)}"
+        )
     return Dataset(root.name, tuple(demos), truth, spec)
 
 

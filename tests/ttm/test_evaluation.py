@@ -203,8 +203,18 @@ def test_load_dataset_errors_name_the_folder(tmp_path):
         load_dataset(tmp_path)
 
 
-def _truth_doc():
-    return json.loads((ROOT / "tasks" / "muesli" / "ground_truth.json").read_text())
+MUESLI = ROOT / "tasks" / "muesli"
+
+
+def small_muesli(folder, truth=None, spec=None):
+    """A dataset folder: three muesli demonstrations, the muesli ground truth (or ``truth``), ``spec`` if given."""
+    (folder / "ground_truth.json").write_text(json.dumps(truth) if truth is not None else (MUESLI / "ground_truth.json").read_text())
+    if spec:
+        (folder / "spec.json").write_text(pathlib.Path(spec).read_text())
+    (folder / "demonstrations").mkdir()
+    for f in sorted((MUESLI / "demonstrations").glob("*.json"))[:3]:
+        (folder / "demonstrations" / f.name).write_text(f.read_text())
+    return folder
 
 
 def _cyclic(d):
@@ -220,15 +230,19 @@ def _cyclic(d):
     (lambda d: d["subtasks"][0]["actions"].append("fly kite"), "'fly kite' appear in no demonstration"),
 ])
 def test_bad_ground_truth_is_an_input_error_naming_the_file(tmp_path, change, message):
-    doc = _truth_doc()
+    doc = json.loads((MUESLI / "ground_truth.json").read_text())
     change(doc)
-    (tmp_path / "ground_truth.json").write_text(json.dumps(doc))
-    (tmp_path / "demonstrations").mkdir()
-    for f in sorted((ROOT / "tasks" / "muesli" / "demonstrations").glob("*.json"))[:3]:
-        (tmp_path / "demonstrations" / f.name).write_text(f.read_text())
     with pytest.raises(InputError, match=message) as e:
-        load_dataset(tmp_path)
+        load_dataset(small_muesli(tmp_path, truth=doc))
     assert str(e.value).startswith(str(tmp_path / "ground_truth.json"))
+
+
+def test_a_spec_of_another_task_is_an_input_error(tmp_path):
+    small_muesli(tmp_path, spec=ROOT / "tasks" / "motor_disassembly" / "spec.json")
+    with pytest.raises(InputError, match="not the spec of ground_truth.json: actions only in the spec: .*'hold motor'"):
+        load_dataset(tmp_path)
+    (tmp_path / "spec.json").write_text((MUESLI / "spec.json").read_text())
+    assert load_dataset(tmp_path).spec is not None
 
 
 def test_ground_truth_that_is_not_an_object(tmp_path):
