@@ -53,7 +53,8 @@ class MissionResult:
     """What happened.
 
     Attributes:
-        success: the tree succeeded and every object lies in the box.
+        success: the tree succeeded and every object the task drops lies in the box (objects of the scene
+            that the task does not handle may stay on the table).
         message: the selector's last word (``"all 3 subtasks done: ..."`` or ``"deadlock: ..."``).
         attempts: subtask attempts in the order they ended (``sim_time`` from the start of the mission).
         completed: the objects of the subtasks done, in order.
@@ -104,6 +105,11 @@ def learn(demonstrations: typing.Iterable[Demonstration]) -> TaskStructure:
 def jitter(scene: Scene, seed: int | None, amount: float = JITTER) -> Scene:
     """The scene with object poses moved by up to ``amount`` in x and y, or unchanged for ``seed`` None."""
     return scene if seed is None else scene.jittered(random.Random(seed), amount)
+
+
+def dropped(structure: TaskStructure) -> set[str]:
+    """The objects the task puts into the box: those of its ``drop`` actions."""
+    return {obj for s in structure.subtasks for verb, obj in map(split_action, s.actions) if verb == "drop" and obj}
 
 
 def _object_of(subtask: Subtask) -> str:
@@ -218,7 +224,7 @@ def run_mission(
     done = [n for n in root.done if n in subtasks]
     in_box = robot.world.objects_in_box()
     return MissionResult(
-        success=root.status == Status.SUCCESS and set(in_box) == set(scene.names),
+        success=root.status == Status.SUCCESS and dropped(structure) <= set(in_box),
         message=message,
         attempts=tuple(tracker.attempts),
         completed=tuple(done),

@@ -1,5 +1,6 @@
 """The clean-up mission end to end on the simulated robot (issue 5, section 4 acceptance)."""
 
+import json
 import random
 
 import pytest
@@ -136,3 +137,12 @@ def test_skill_behaviours_leave_the_clock_to_the_mission_loop():
     assert behaviours[0].status.value == "RUNNING" and behaviours[0].feedback_message == "lift soy_milk: approach"
     assert behaviours[1].status.value == "FAILURE" and behaviours[1].feedback_message == "blocked: soy_milk on top"
     assert behaviours[2].status.value == "RUNNING" and behaviours[2].feedback_message == "lift cereal_bars: looking"
+
+
+def test_an_object_the_task_does_not_handle_may_stay_on_the_table(default_demos, tmp_path):
+    doc = json.loads(SCENE.read_text())
+    doc["objects"].append({"name": "mug", "size": [0.06, 0.06, 0.09], "mass": 0.2, "pose": [0.62, 0.35]})
+    (tmp_path / "scene.json").write_text(json.dumps(doc))
+    result = run_mission(load_scene(tmp_path / "scene.json"), default_demos)
+    assert result.success, result.message
+    assert sorted(result.objects_in_box) == ["cereal_bars", "rusk", "soy_milk"]
