@@ -81,20 +81,7 @@ class ProgressBar:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.scenarios < 1:
-        raise UsageError(f"--scenarios must be >= 1, got {args.scenarios}")
-    if args.seed < 0:
-        raise UsageError(f"--seed must be >= 0, got {args.seed}")
-    if args.workers is not None and args.workers < 1:
-        raise UsageError(f"--workers must be >= 1, got {args.workers}")
-    for flag, out in (("--plot", args.plot), ("--json", args.json)):
-        if out and pathlib.Path(out).is_dir():
-            raise UsageError(f"{flag} {out}: is a folder; name the file to write")
-        if out and not pathlib.Path(out).resolve().parent.is_dir():
-            raise UsageError(f"{out}: the folder does not exist")
-    noise = Noise.parse(args.noise)
-    params = {f.name: getattr(args, f.name) for f in dataclasses.fields(InferenceParams) if getattr(args, f.name) is not None}
-    InferenceParams(**params)  # bad values fail now, not in a worker
+    noise, params = checked_options(args)
     datasets = [load_dataset(dataset_folder(name)) for name in args.datasets]
     for ds in datasets:  # before any evaluation runs, not after the first dataset's
         check_noise(ds, noise)
@@ -111,6 +98,29 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         write_atomic(args.plot, plot(results))
     return 0
+
+
+def checked_options(args: argparse.Namespace) -> tuple[Noise, dict[str, float]]:
+    """The noise and the inference parameters of the command line, every flag checked before any work.
+
+    Raises:
+        UsageError, InputError: naming the flag at fault.
+    """
+    if args.scenarios < 1:
+        raise UsageError(f"--scenarios must be >= 1, got {args.scenarios}")
+    if args.seed < 0:
+        raise UsageError(f"--seed must be >= 0, got {args.seed}")
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    for flag, out in (("--plot", args.plot), ("--json", args.json)):
+        if out and pathlib.Path(out).is_dir():
+            raise UsageError(f"{flag} {out}: is a folder; name the file to write")
+        if out and not pathlib.Path(out).resolve().parent.is_dir():
+            raise UsageError(f"{flag} {out}: the folder does not exist")
+    noise = Noise.parse(args.noise)
+    params = {f.name: getattr(args, f.name) for f in dataclasses.fields(InferenceParams) if getattr(args, f.name) is not None}
+    InferenceParams(**params)  # bad values fail now, not in a worker
+    return noise, params
 
 
 def summary(ev: Evaluation, n_demos: int, seconds: float) -> str:
