@@ -41,6 +41,8 @@ class Recorder:
             raise InputError(f"--record {target}: writing {self.kind} needs {need} (pip install 'ttm[media]')") from None
         if self.kind != "dir" and not self.target.parent.is_dir():
             raise InputError(f"--record {target}: the folder {self.target.parent} does not exist")
+        if self.kind == "dir" and self.target.exists() and not self.target.is_dir():
+            raise InputError(f"--record {target}: a file of that name exists; give a folder, a .gif or a .mp4")
         self.fps, self.speed, self.width, self.height, self.camera = fps, speed, width, height, camera
         self.frames: list = []
         self.times: list[float] = []

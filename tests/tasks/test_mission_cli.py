@@ -64,12 +64,14 @@ def test_recorder_writes_an_animated_gif_of_the_moving_arm(tmp_path):
         (["--demos", "{tmp}/missing_demos"], "missing_demos"),
         (["--record", "{tmp}/out.avi"], "give a .gif or .mp4 file or a folder"),
         (["--record", "{tmp}/no/such/dir/out.gif"], "does not exist"),
+        (["--record", "{tmp}/bad"], "a file of that name exists"),
     ],
 )
 def test_bad_input_exits_2_with_one_line_naming_it(tmp_path, capsys, argv, message):
     scene = json.loads(SCENE.read_text())
     scene["objects"][1]["on"] = "toast"
     (tmp_path / "bad.json").write_text(json.dumps(scene))
+    (tmp_path / "bad").write_text("not a folder")
     scene["objects"][1]["on"], scene["objects"][2]["name"] = "rusk", "torso"
     (tmp_path / "torso.json").write_text(json.dumps(scene))
     assert main(["mission", "cleanup", *[a.format(tmp=tmp_path) for a in argv]]) == 2
