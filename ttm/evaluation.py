@@ -5,7 +5,8 @@ A *constraint* is an unordered pair of actions with its relation, written ``(a, 
 fixed intra-subtask relations plus ``before`` between every action pair of two ordered subtasks (the
 transitive closure), leaving out actions several subtasks share: their pooled relations order nothing.
 Against the ground truth (a structure too): TP same pair and relation, FP inferred but not in the ground
-truth, FN in the ground truth but not inferred; precision is 0 when nothing is inferred.
+truth, FN in the ground truth but not inferred; precision is 0 when nothing is inferred, recall 1 when the
+ground truth has no constraints.
 
 A *learning scenario* starts from one random demonstration and adds unseen ones one at a time until all
 are in, inferring after each addition; scenario ``k`` of seed ``s`` draws its order from
@@ -194,7 +195,8 @@ class Truth:
 
 
 def score(inferred: frozenset[Constraint], truth: Truth) -> Score:
-    """TP, FP, FN exactly as the module describes; precision 0 for an empty inference."""
+    """TP, FP, FN exactly as the module describes; precision 0 for an empty inference, recall 1 for a ground
+    truth without constraints."""
     tp = len(inferred & truth.constraints)
     precision = tp / len(inferred) if inferred else 0.0
     recall = tp / len(truth.constraints) if truth.constraints else 1.0
@@ -292,6 +294,7 @@ class Noise:
 
     @property
     def any(self) -> bool:
+        """Whether any corruption is asked for."""
         return any(getattr(self, f.name) > 0 for f in fields(self))
 
     @classmethod
@@ -317,6 +320,7 @@ class Noise:
         return cls(**values)
 
     def to_text(self) -> str:
+        """The :meth:`parse` form of the non-zero settings (``""`` for none)."""
         return ",".join(f"{f.name}={getattr(self, f.name)}" for f in fields(self) if getattr(self, f.name))
 
 

@@ -70,6 +70,11 @@ class TimeSpec:
     """A duration or pause in seconds: a continuous range ``[low, high]``, or discrete ``choices``.
 
     JSON: ``[low, high]`` or ``{"choices": [2, 3, 4]}``.
+
+    Attributes:
+        low: the least time (with choices, the least choice).
+        high: the largest time (with choices, the largest choice).
+        choices: the discrete times, each a variant of its own; empty for a continuous range.
     """
 
     low: float
@@ -78,6 +83,7 @@ class TimeSpec:
 
     @property
     def bounds(self) -> tuple[float, float]:
+        """``(least, largest)`` time."""
         return (min(self.choices), max(self.choices)) if self.choices else (self.low, self.high)
 
     def to_json(self) -> Any:
