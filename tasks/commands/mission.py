@@ -76,6 +76,10 @@ def run(args: argparse.Namespace) -> int:
         robot = Robot(World(scene))  # building the world checks the object names against the robot's
     except SceneError as e:
         raise InputError(str(e)) from None
+    absent = sorted({seg.object for d in demos for track in d.tracks.values() for seg in track if seg.object} - set(scene.names))
+    if absent:  # the robot will simply not see them; most likely demonstrations of another scene
+        print(f"ttm mission: warning: the demonstrations handle objects the scene does not have: {', '.join(absent)}",
+              file=sys.stderr)
     callbacks = [recorder] if recorder else []
     viewer = None
     if args.viewer:

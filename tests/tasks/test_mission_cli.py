@@ -91,3 +91,10 @@ def test_viewer_without_a_display_says_so(monkeypatch, capsys):
 def test_mp4_without_imageio_is_a_clear_error(tmp_path, capsys):
     assert main(["mission", "cleanup", "--record", str(tmp_path / "out.mp4")]) == 2
     assert "needs imageio" in capsys.readouterr().err
+
+
+def test_demonstrations_of_another_scene_get_a_warning_naming_the_absent_objects(capsys):
+    five = str(SCENE.parent / "examples" / "five_objects" / "scene.json")
+    assert main(["mission", "cleanup", "--scene", five, "--json"]) == 1  # the robot never sees them: deadlock
+    err = capsys.readouterr().err
+    assert err == "ttm mission: warning: the demonstrations handle objects the scene does not have: cereal_bars, rusk, soy_milk\n"
