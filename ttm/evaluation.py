@@ -111,8 +111,9 @@ def load_dataset(folder: str | pathlib.Path) -> Dataset:
 
 
 def load_truth(path: str | pathlib.Path) -> TaskStructure:
-    """Read a ground-truth ``ttm-structure/1`` file and check that its subtask order is a DAG over its
-    subtasks.
+    """Read and check a ground-truth ``ttm-structure/1`` file.
+
+    The document must be an object whose subtask relations form a DAG over its own subtasks.
 
     Raises:
         InputError: naming the file and what is wrong with it.
