@@ -73,7 +73,8 @@ def run(quick: bool) -> list[Row]:
     mission = min((r for r, _ in runs), key=lambda r: r.loop_wall_s)
     replays = [_replay(scene, c) for _, c in runs]
     bare = min(t for t, _ in replays)
-    resting = min(_resting(scene, round(mission.sim_time_s / World(scene).model.opt.timestep)) for _ in range(repeats))
+    steps = round(mission.sim_time_s / World(scene).model.opt.timestep)
+    resting = min(_resting(scene, steps) for _ in range(repeats))
     overhead = mission.loop_wall_s / bare
     seeds = range(5 if quick else 20)
     succeeded = sum(run_mission(jitter(scene, s), demos).success for s in seeds)
