@@ -8,6 +8,7 @@ from typing import Any
 import networkx as nx
 
 from ttm.allen import Relation, parse_relation
+from ttm.errors import InputError
 
 STRUCTURE_FORMAT = "ttm-structure/1"
 
@@ -144,13 +145,25 @@ class TaskStructure:
         """Read a ``ttm-structure/1`` document (a closure is reduced again).
 
         Raises:
-            ValueError: for another format tag.
+            InputError: for another format tag, a malformed subtask, a relation to an unknown subtask or
+                a cyclic order.
         """
-        if d.get("format") != STRUCTURE_FORMAT:
-            raise ValueError(f"not a {STRUCTURE_FORMAT} document (format: {d.get('format')!r})")
-        subtasks = tuple(Subtask.from_dict(s) for s in d["subtasks"])
-        g = nx.DiGraph([(r["from"], r["to"]) for r in d.get("subtask_relations", ())])
-        g.add_nodes_from(s.id for s in subtasks)
+        if not isinstance(d, dict) or d.get("format") != STRUCTURE_FORMAT:
+            got = d.get("format") if isinstance(d, dict) else type(d).__name__
+            raise InputError(f"not a {STRUCTURE_FORMAT} document (format: {got!r})")
+        try:
+            subtasks = tuple(Subtask.from_dict(s) for s in d["subtasks"])
+            edges = [(r["from"], r["to"]) for r in d.get("subtask_relations", ())]
+        except (KeyError, TypeError, ValueError, AttributeError) as e:
+            raise InputError(f"malformed {STRUCTURE_FORMAT} document: {type(e).__name__}: {e}") from None
+        ids = {s.id for s in subtasks}
+        unknown = sorted({x for e in edges for x in e} - ids)
+        if unknown:
+            raise InputError(f"subtask_relations name unknown subtasks: {', '.join(map(str, unknown))}")
+        g = nx.DiGraph(edges)
+        g.add_nodes_from(ids)
+        if not nx.is_directed_acyclic_graph(g):
+            raise InputError(f"subtask_relations form a cycle: {' -> '.join(a for a, _ in nx.find_cycle(g))}")
         return cls(
             subtasks=subtasks,
             precedence=tuple(sorted(nx.transitive_reduction(g).edges)),

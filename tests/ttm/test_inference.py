@@ -140,3 +140,20 @@ def test_split_along_a_shared_hold_recurses_into_each_part():
     s = infer(model_of([d]))
     parts = sorted((sorted(t.actions), t.kind) for t in s.subtasks)
     assert parts == [(["grip b", "hold h", "use a"], "multimanual"), (["hold h", "use c"], "bimanual")]
+
+
+@pytest.mark.parametrize("doc, message", [
+    ([], "not a ttm-structure/1"),
+    ({"format": "ttm-structure/1", "subtasks": [{"id": "S1"}]}, "malformed"),
+    ({"format": "ttm-structure/1", "subtasks": [], "subtask_relations": [{"from": "S1", "to": "S2"}]}, "unknown subtasks: S1, S2"),
+])
+def test_bad_structure_documents(doc, message):
+    with pytest.raises(InputError, match=message):
+        TaskStructure.from_dict(doc)
+
+
+def test_cyclic_structure_document():
+    d = infer(model_of(SYNTHETIC)).to_dict()
+    d["subtask_relations"].append({"from": "S3", "relation": "before", "to": "S1"})
+    with pytest.raises(InputError, match="cycle"):
+        TaskStructure.from_dict(d)
