@@ -38,7 +38,6 @@ import pathlib
 from dataclasses import dataclass, field, fields, replace
 from typing import Any, Callable, Sequence
 
-import networkx as nx
 import numpy as np
 
 from ttm.allen import DEFAULT_MARGIN, RELATIONS, Relation
@@ -126,20 +125,10 @@ def load_truth(path: str | pathlib.Path) -> TaskStructure:
         raise InputError(f"{path}: missing (a dataset folder holds its ground truth as a ttm-structure/1 file)") from None
     except (OSError, ValueError) as e:
         raise InputError(f"{path}: cannot read the ground truth: {e}") from None
-    if not isinstance(doc, dict):
-        raise InputError(f"{path}: {what}: expected a JSON object, got {type(doc).__name__}")
     try:
         truth = TaskStructure.from_dict(doc)
-    except KeyError as e:
-        raise InputError(f"{path}: {what}: missing {e}") from None
-    except (ValueError, TypeError, AttributeError, nx.NetworkXException) as e:
-        cyclic = isinstance(e, nx.NetworkXException)
-        raise InputError(f"{path}: {what}: {'cyclic subtask_relations' if cyclic else e}") from None
-    ids = {s.id for s in truth.subtasks}
-    for a, b in truth.precedence:
-        if a not in ids or b not in ids:
-            raise InputError(f"{path}: {what}: subtask relation {a} before {b} names no subtask "
-                             f"{a if a not in ids else b!r} (have {', '.join(sorted(ids))})")
+    except InputError as e:
+        raise InputError(f"{path}: {what}: {e}") from None
     return truth
 
 

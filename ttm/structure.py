@@ -154,8 +154,10 @@ class TaskStructure:
         try:
             subtasks = tuple(Subtask.from_dict(s) for s in d["subtasks"])
             edges = [(r["from"], r["to"]) for r in d.get("subtask_relations", ())]
-        except (KeyError, TypeError, ValueError, AttributeError) as e:
-            raise InputError(f"malformed {STRUCTURE_FORMAT} document: {type(e).__name__}: {e}") from None
+        except KeyError as e:
+            raise InputError(f"malformed {STRUCTURE_FORMAT} document: missing key {e}") from None
+        except (TypeError, ValueError, AttributeError) as e:
+            raise InputError(f"malformed {STRUCTURE_FORMAT} document: {e}") from None
         ids = {s.id for s in subtasks}
         unknown = sorted({x for e in edges for x in e} - ids)
         if unknown:

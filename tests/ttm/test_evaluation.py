@@ -224,9 +224,9 @@ def _cyclic(d):
 
 @pytest.mark.parametrize("change, message", [
     (lambda d: d.clear(), "not a ttm-structure/1 document"),
-    (lambda d: d["subtasks"][0].pop("actions"), "missing 'actions'"),
-    (lambda d: d.update(subtask_relations=[{"from": "S1", "relation": "before", "to": "S9"}]), "names no subtask 'S9'"),
-    (_cyclic, "cyclic subtask_relations"),
+    (lambda d: d["subtasks"][0].pop("actions"), "missing key 'actions'"),
+    (lambda d: d.update(subtask_relations=[{"from": "S1", "relation": "before", "to": "S9"}]), "unknown subtasks: S9"),
+    (_cyclic, "subtask_relations form a cycle"),
     (lambda d: d["subtasks"][0]["actions"].append("fly kite"), "'fly kite' appear in no demonstration"),
 ])
 def test_bad_ground_truth_is_an_input_error_naming_the_file(tmp_path, change, message):
@@ -247,7 +247,7 @@ def test_a_spec_of_another_task_is_an_input_error(tmp_path):
 
 def test_ground_truth_that_is_not_an_object(tmp_path):
     (tmp_path / "ground_truth.json").write_text("[]")
-    with pytest.raises(InputError, match="expected a JSON object, got list"):
+    with pytest.raises(InputError, match=r"not a ttm-structure/1 document \(format: .list.\)"):
         load_dataset(tmp_path)
 
 
