@@ -13,7 +13,8 @@ bars, then the rusk). :class:`AdmissibleSubtaskSelector` is that loop as a compo
   in the same tick;
 * FAILURE defers the child with its reason (the first feedback message down its subtree's current
   path) and the next admissible child is tried in the same tick; when nothing else is admissible,
-  deferred children are retried directly, on the next tick (a child is ticked at most once per tick);
+  deferred children are retried directly, on the next tick (a failed child is tried again in the same
+  tick only after another child's success, so a tick ends after at most ``retries`` tries per child);
 * each child has ``retries`` attempts in all;
 * optionally (beyond the paper), ``max_concurrent`` children run at once when the arms they declare
   (their ``hands`` attribute, see :func:`hands_needed`) are free: two unimanual subtasks, one per arm.
