@@ -91,3 +91,9 @@ def test_dot_output_is_valid_graphviz(tmp_path):
     main(["infer", str(model), "--format", "dot", "-o", str(tmp_path / "s.dot")])
     svg = subprocess.run(["dot", "-Tsvg", str(tmp_path / "s.dot")], capture_output=True, text=True, check=True).stdout
     assert svg.count("<g id=\"clust") == 4 and "pour cutting_board" in svg
+
+
+def test_output_into_a_missing_folder_names_the_output(tmp_path):
+    r = run_cli("learn", DEMOS, "-o", str(tmp_path / "no" / "m.json"))
+    assert r.returncode == 2 and f"{tmp_path / 'no' / 'm.json'}: No such file or directory" in r.stderr
+    assert ".tmp" not in r.stderr
