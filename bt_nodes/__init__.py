@@ -16,7 +16,7 @@ from bt_nodes.selector import (
     failure_reason,
     hands_needed,
 )
-from bt_nodes.subtask import MissingSkillError, build_tree, check_skills, subtask_tree
+from bt_nodes.subtask import MissingSkillError, TreeBuildError, build_tree, check_skills, subtask_tree
 from bt_nodes.synchronise import RelationGate, SubtaskParallel, Synchroniser
 from bt_nodes.ticklog import TickLogVisitor, read_tick_log, snapshot
 
@@ -33,6 +33,7 @@ __all__ = [
     "Synchroniser",
     "Thread",
     "TickLogVisitor",
+    "TreeBuildError",
     "build_tree",
     "check_skills",
     "default_namespace",

@@ -30,13 +30,18 @@ from bt_nodes.hands import DEFAULT_ARMS, HandSlot, Thread
 from bt_nodes.selector import AdmissibleSubtaskSelector, ConstraintSource, Order
 from bt_nodes.synchronise import Condition, RelationGate, SubtaskParallel, Synchroniser, conditions
 from ttm.demonstration import split_action
+from ttm.errors import InputError
 from ttm.structure import Subtask, TaskStructure
 
 SkillFactory = typing.Callable[[str, typing.Optional[str], HandSlot], py_trees.behaviour.Behaviour]
 Skills = typing.Mapping[str, SkillFactory]
 
 
-class MissingSkillError(LookupError):
+class TreeBuildError(InputError):
+    """A task structure this robot's tree cannot be built for (a missing skill, too few arms)."""
+
+
+class MissingSkillError(TreeBuildError, LookupError):
     """The skill library has no factory for some actions of a task; the message names each of them."""
 
     def __init__(self, missing: typing.Sequence[tuple[str, str]], known: typing.Iterable[str]):
@@ -80,11 +85,11 @@ def subtask_tree(subtask: Subtask, skills: Skills, arms: typing.Sequence[str] = 
 
     Raises:
         MissingSkillError: for an action without a skill.
-        ValueError: for a subtask with more threads than the robot has arms (it could never start).
+        TreeBuildError: for a subtask with more threads than the robot has arms (it could never start).
     """
     check_skills(TaskStructure(subtasks=(subtask,)), skills)
     if len(subtask.threads) > len(arms):
-        raise ValueError(
+        raise TreeBuildError(
             f"subtask {subtask.name}: its {len(subtask.threads)} threads need as many arms, "
             f"the robot has {len(arms)} ({', '.join(arms) or 'none'})"
         )

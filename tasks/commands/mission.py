@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.viewer:
         os.environ.setdefault("MUJOCO_GL", "egl")  # read when mujoco is first imported, just below
 
-    from bt_nodes import MissingSkillError
+    from bt_nodes import TreeBuildError
     from bt_nodes.display import text
     from robot_sim.robot import Robot
     from robot_sim.scene import SceneError, load_scene
@@ -96,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         result = run_mission(scene, demos, robot=robot, tree_log=args.tree_log, on_tick=on_tick if callbacks else None,
                              on_tree_change=None if args.json else on_tree_change)
-    except MissingSkillError as e:
+    except TreeBuildError as e:
         raise InputError(f"demonstrations: {e}") from None
     finally:
         if viewer is not None:

@@ -5,7 +5,7 @@ import pytest
 from py_trees.common import Status
 
 from bt_fakes import World, bimanual, cleanup_structure, cleanup_world, lift_drop, tick_until_done
-from bt_nodes import MissingSkillError, SubtaskParallel, Thread, build_tree, subtask_tree
+from bt_nodes import MissingSkillError, SubtaskParallel, TreeBuildError, Thread, build_tree, subtask_tree
 from ttm.allen import Relation
 from ttm.structure import Subtask, TaskStructure
 
@@ -237,5 +237,5 @@ def test_a_skill_preferring_an_arm_the_robot_lacks_fails_with_a_reason():
 def test_a_bimanual_subtask_on_a_one_armed_robot_is_an_error_at_build_time(max_concurrent):
     """It could never start: its second thread would wait for an arm for ever."""
     structure = TaskStructure(subtasks=(bimanual(Relation.EQUALS),))
-    with pytest.raises(ValueError, match=r"subtask milk: its 2 threads need as many arms, the robot has 1 \(right\)"):
+    with pytest.raises(TreeBuildError, match=r"subtask milk: its 2 threads need as many arms, the robot has 1 \(right\)"):
         build_tree(structure, World().skills(), arms=("right",), max_concurrent=max_concurrent)
