@@ -26,7 +26,7 @@ class Recorder:
         InputError: when the writer for ``target`` is not installed or the folder of a file does not exist.
     """
 
-    def __init__(self, target: str | os.PathLike, fps: float = FPS, speed: float = 1.0, width: int = 480, height: int = 360, camera: str = "overview"):
+    def __init__(self, target: str | os.PathLike, fps: float = FPS, speed: float = 1.0, width: int = 512, height: int = 384, camera: str = "overview"):
         self.target = pathlib.Path(target)
         self.kind = self.target.suffix.lower().lstrip(".") if self.target.suffix else "dir"
         if self.kind not in ("gif", "mp4", "dir"):

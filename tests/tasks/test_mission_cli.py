@@ -1,12 +1,12 @@
 """``ttm mission cleanup``: JSON report, exit codes, tick log, recording, and clear errors for bad input."""
 
-import importlib.util
 import json
 
 import pytest
 
 from bt_nodes.ticklog import read_tick_log
 from tasks.cleanup import DEMONSTRATIONS, SCENE
+from tasks.cleanup.record import FPS
 from tasks.cli import main
 
 SYNTHETIC = sorted(str(p) for p in DEMONSTRATIONS.glob("synthetic_*.json"))
@@ -87,10 +87,17 @@ def test_viewer_without_a_display_says_so(monkeypatch, capsys):
     assert "--viewer needs a display" in capsys.readouterr().err
 
 
-@pytest.mark.skipif(importlib.util.find_spec("imageio") is not None, reason="imageio is installed")
-def test_mp4_without_imageio_is_a_clear_error(tmp_path, capsys):
-    assert main(["mission", "cleanup", "--record", str(tmp_path / "out.mp4")]) == 2
-    assert "needs imageio" in capsys.readouterr().err
+def test_record_mp4(tmp_path, capsys):
+    import imageio.v3 as iio
+
+    out = tmp_path / "out.mp4"
+    synthetic = sorted(str(p) for p in DEMONSTRATIONS.glob("synthetic_*.json"))
+    assert main(["mission", "cleanup", "--demos", *synthetic, "--record", str(out), "--json"]) == 1  # the deadlock
+    sim_time = json.loads(capsys.readouterr().out)["sim_time_s"]
+    frames = iio.imread(out)
+    assert frames.shape[1:] == (384, 512, 3)
+    assert abs(len(frames) - sim_time * FPS) <= 2  # one frame per 1/FPS simulated seconds
+    assert frames[0].std() > 10  # a rendered scene, not a blank image
 
 
 def test_demonstrations_of_another_scene_get_a_warning_naming_the_absent_objects(capsys):
