@@ -183,7 +183,7 @@ class _Inference:
         return result
 
     def subtask_order(self, members: list[set[int]]) -> np.ndarray:
-        """(s, s) boolean: subtask a before subtask b, transitively reduced, cycles broken."""
+        """(s, s) boolean: subtask a before subtask b (step 5), possibly with cycles from inconsistent data."""
         n, s = len(self.names), len(members)
         counts = Counter(i for m in members for i in m)
         own = np.zeros((s, n))
@@ -272,13 +272,13 @@ class _Inference:
         self.identify_concurrency()
         groups = self.identify_subtasks()
         members = [m for m, _ in groups]
-        order = self.subtask_order(members)
-        order = _acyclic(order, self._order_strength(members))
-        sequence = self._demonstrated_order(members, order)
+        strength = self._order_strength(members)
+        order, closure = _acyclic(self.subtask_order(members), strength)
+        sequence = self._demonstrated_order(members, order, strength)
         ids = {k: f"S{pos + 1}" for pos, k in enumerate(sequence)}
         names = _unique_names([self._name(members[k], members) for k in sequence])
         subtasks = tuple(self._subtask(ids[k], name, *groups[k]) for k, name in zip(sequence, names))
-        reduced = order & ~((order.astype(int) @ _closure(order).astype(int)) > 0)
+        reduced = order & ~((order.astype(int) @ closure.astype(int)) > 0)  # no edge implied by a longer path
         precedence = tuple(sorted((ids[a], ids[b]) for a, b in zip(*np.nonzero(reduced))))
         removed = tuple(
             (self.names[i], self.names[j]) for i, j in zip(*np.nonzero(np.triu(self.removed, 1)))
@@ -313,9 +313,8 @@ class _Inference:
             own[k, list(m)] = 1.0 / len(m)
         return own @ self.first @ own.T
 
-    def _demonstrated_order(self, members: list[set[int]], order: np.ndarray) -> list[int]:
+    def _demonstrated_order(self, members: list[set[int]], order: np.ndarray, strength: np.ndarray) -> list[int]:
         """A topological order of the precedence, preferring the order most often demonstrated."""
-        strength = self._order_strength(members)
         score = (strength - strength.T).sum(axis=1)
         g = nx.DiGraph()
         g.add_nodes_from(range(len(members)))
@@ -333,18 +332,23 @@ def _closure(order: np.ndarray) -> np.ndarray:
         reach = nxt
 
 
-def _acyclic(order: np.ndarray, strength: np.ndarray) -> np.ndarray:
-    """Break precedence cycles (inconsistent data) by dropping the least demonstrated edges first."""
-    if not np.diag(_closure(order)).any():
-        return order
+def _acyclic(order: np.ndarray, strength: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The order without cycles, and its transitive closure.
+
+    Cycles come from inconsistent data (each pair seen in other demonstrations); they are broken by
+    keeping the most demonstrated edges first.
+    """
+    closure = _closure(order)
+    if not np.diag(closure).any():
+        return order, closure
     g = nx.DiGraph()
     g.add_nodes_from(range(order.shape[0]))
     kept = np.zeros_like(order)
-    for a, b in sorted(zip(*np.nonzero(order)), key=lambda e: -(strength[e] - strength[e[::-1]])):
+    for a, b in sorted(zip(*np.nonzero(order)), key=lambda e: (-(strength[e] - strength[e[::-1]]), e)):
         if not nx.has_path(g, b, a):
             g.add_edge(a, b)
             kept[a, b] = True
-    return kept
+    return kept, _closure(kept)
 
 
 def _unique_names(names: list[str]) -> list[str]:

@@ -157,3 +157,15 @@ def test_cyclic_structure_document():
     d["subtask_relations"].append({"from": "S3", "relation": "before", "to": "S1"})
     with pytest.raises(InputError, match="cycle"):
         TaskStructure.from_dict(d)
+
+
+def test_cyclic_evidence_gives_an_acyclic_order():
+    # Each pair was only ever demonstrated on its own: a before b, b before c, and (twice) c before a.
+    def pair(name, x, y):
+        return Demonstration(name, {"right": (Segment(0, 1, "take", x), Segment(2, 3, "take", y))})
+    demos = [pair("ab", "a", "b"), pair("bc", "b", "c"), pair("ca1", "c", "a"), pair("ca2", "c", "a")]
+    s = infer(model_of(demos), support=0)
+    g = s.precedence_graph(names=True)
+    assert nx.is_directed_acyclic_graph(g)
+    assert ("c", "a") in g.edges  # the most demonstrated edge is kept
+    assert len(nx.transitive_closure_dag(g).edges) == 3
