@@ -1,6 +1,10 @@
-"""Temporal task models learned from bimanual demonstrations (the method of the paper, Sections III-IV).
+"""Temporal task models learned from bimanual demonstrations (the method of the paper, Sections III-V).
 
 Modules, in data-flow order: :mod:`ttm.allen` (soft Allen relations), :mod:`ttm.demonstration`
-(segments and demonstrations, JSON and bimacs input), :mod:`ttm.model` (the weighted temporal task
-model), :mod:`ttm.inference` (the five inference steps) and :mod:`ttm.structure` (their result).
+(segments and demonstrations, JSON and KIT bimacs input), :mod:`ttm.model` (the weighted temporal task
+model), :mod:`ttm.inference` (the five inference steps, with :mod:`ttm.consistency` for Allen path
+consistency) and :mod:`ttm.structure` (their result), :mod:`ttm.render` (text and DOT views).
+Evaluation: :mod:`ttm.synthetic` (demonstrations generated from a task spec) and :mod:`ttm.evaluation`
+(precision/recall over learning scenarios, baselines, noise). :mod:`ttm.errors` and :mod:`ttm.files`
+hold the input-error type and atomic file output.
 """
