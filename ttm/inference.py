@@ -87,13 +87,34 @@ def infer(model: TemporalTaskModel | ModelArrays, **params: float) -> TaskStruct
     Raises:
         InputError: for an unknown parameter or a value out of range.
     """
+    arrays = model.arrays() if isinstance(model, TemporalTaskModel) else model
+    return _Inference(arrays, _params(params)).run()
+
+
+def explain(model: TemporalTaskModel | ModelArrays, a: str, b: str, **params: float) -> str:
+    """Why inference relates actions ``a`` and ``b`` as it does: their frequencies and each step's verdict.
+
+    For debugging a model ("why is there no order between these two?"); the text is for people, its
+    wording may change.
+
+    Raises:
+        InputError: for an action the model does not have, or a bad parameter.
+    """
+    p = _params(params)
+    arrays = model.arrays() if isinstance(model, TemporalTaskModel) else model
+    for name in (a, b):
+        if name not in arrays.actions:
+            raise InputError(f"unknown action {name!r} (the model has: {', '.join(sorted(arrays.actions))})")
+    run = _Inference(arrays, p)
+    return run.explain(a, b, run.run())
+
+
+def _params(params: dict[str, float]) -> InferenceParams:
     unknown = set(params) - {f.name for f in fields(InferenceParams)}
     if unknown:
         valid = ", ".join(f.name for f in fields(InferenceParams))
         raise InputError(f"unknown inference parameter(s) {', '.join(sorted(unknown))} (valid: {valid})")
-    p = InferenceParams(**params)
-    arrays = model.arrays() if isinstance(model, TemporalTaskModel) else model
-    return _Inference(arrays, p).run()
+    return InferenceParams(**params)
 
 
 class _Inference:
@@ -133,8 +154,8 @@ class _Inference:
         # A recurring action is concurrent with each partner once per demonstration and before/after it
         # otherwise: such a pair is concurrent, not a contradictory precedence.
         concurrent = self.share[:, :, _CONCURRENT].max(axis=2, initial=0.0) > p.dominance
-        mostly = (both > 0) & (both >= p.precedence_share * total) & ~concurrent
-        self.removed = mostly & (minority >= p.contradiction)
+        self.mostly = (both > 0) & (both >= p.precedence_share * total) & ~concurrent
+        self.removed = self.mostly & (minority >= p.contradiction)
 
     def identify_threads(self) -> None:
         # Actions without an object (verb-only labels, as in the official bimacs ground truth) count as
@@ -284,6 +305,51 @@ class _Inference:
             (self.names[i], self.names[j]) for i, j in zip(*np.nonzero(np.triu(self.removed, 1)))
         )
         return TaskStructure(subtasks, precedence, self.left_out, removed)
+
+    def explain(self, a: str, b: str, structure: TaskStructure) -> str:
+        """The text of :func:`explain`, after :meth:`run`."""
+        left_out = dict(structure.left_out)
+        if a in left_out or b in left_out:
+            return "\n".join(f"{x}: left out, {left_out[x]}" for x in (a, b) if x in left_out) + "\n"
+        i, j = self.names.index(a), self.names.index(b)
+        p, f, w = self.p, self.freq[i, j], self.together[i, j]
+        lines = [f"{a} -> {b}: shown together in demonstrations of weight {w:g}"]
+        seen = ", ".join(f"{RELATIONS[r].value} {f[r]:g}" for r in np.argsort(-f, kind="stable") if f[r] > 0)
+        lines.append(f"  observed: {seen or 'never'}")
+        both = self.prec[i, j] + self.prec[j, i]
+        if both:
+            counts = f"before/meets {self.prec[i, j]:g} vs after/met_by {self.prec[j, i]:g}"
+            if self.mostly[i, j]:
+                minority = min(self.prec[i, j], self.prec[j, i]) / both
+                verdict = "removed as contradictory" if self.removed[i, j] else "kept"
+                lines.append(f"  step 1: {counts}; minority {minority:.0%} (removed from {p.contradiction:.0%}): {verdict}")
+            else:
+                lines.append(f"  step 1: {counts}; not mostly precedence (or predominantly concurrent): no contradiction")
+        fixed = self.fixed.get((min(i, j), max(i, j)))
+        if fixed is not None:
+            r = fixed if i < j else fixed.inverse
+            step = 2 if r is Relation.MEETS else 3
+            lines.append(f"  step {step}: fixed {a} {r.value} {b}")
+        else:
+            share, best = max(((self.share[i, j, r], RELATIONS[r]) for r in _CONCURRENT), key=lambda x: x[0])
+            concurrent = f"{best.value} in {share:.0%}" if share > 0 else "no concurrent relation"
+            lines.append(f"  steps 2-3: meets in {self.share[i, j, M]:.0%}, {concurrent} of the demonstrations showing "
+                         f"both (fixed above {p.dominance:.0%}): nothing fixed")
+            rejected = [r for x, r, y in self.discarded if (x, y) == (a, b)] + [r.inverse for x, r, y in self.discarded if (x, y) == (b, a)]
+            if rejected:
+                lines.append(f"  step 3: {a} {rejected[0].value} {b} was predominant but contradicted relations fixed before")
+        sa, sb = structure.subtask_of(a), structure.subtask_of(b)
+        where = lambda ss: "/".join(f"{t.id} {t.name}" for t in ss)  # noqa: E731
+        common = [t for t in sa if t in sb]
+        if common:
+            lines.append(f"  step 4: both in subtask {where(common)}")
+        else:
+            closure = structure.precedence_graph(closure=True)
+            order = [(x.id, y.id) for x in sa for y in sb if closure.has_edge(x.id, y.id)]
+            order += [(y.id, x.id) for x in sa for y in sb if closure.has_edge(y.id, x.id)]
+            relation = " and ".join(f"{x} before {y}" for x, y in order) or "no order between them"
+            lines.append(f"  step 5: subtasks {where(sa)} and {where(sb)}: {relation}")
+        return "\n".join(lines) + "\n"
 
     def _subtask(self, sid: str, name: str, members: set[int], threads: list[list[int]]) -> Subtask:
         def fixed(i: int, j: int, r: Relation) -> FixedRelation:

@@ -1,4 +1,5 @@
-"""``ttm infer MODEL.json [--format text|json|dot] [-o FILE]``: subtasks and their temporal constraints."""
+"""``ttm infer MODEL.json [--format text|json|dot] [-o FILE] [--explain ACTION ACTION]``: subtasks and
+their temporal constraints, or why two actions are related as they are."""
 
 from __future__ import annotations
 
@@ -7,9 +8,10 @@ import dataclasses
 import json
 
 from ttm.files import write_atomic
-from ttm.inference import InferenceParams, infer
+from ttm.inference import InferenceParams, explain, infer
 from ttm.model import TemporalTaskModel
 from ttm.render import structure_dot, structure_text
+from ttm.structure import TaskStructure
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -19,6 +21,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--format", choices=("text", "json", "dot"), default="text")
     p.add_argument("-o", "--output", metavar="FILE", help="write here (atomically) instead of stdout")
     p.add_argument("--closure", action="store_true", help="list every implied subtask relation, not the reduction")
+    p.add_argument("--explain", nargs=2, metavar="ACTION",
+                   help='why two actions are related as they are, step by step (e.g. --explain "pour milk" "cut banana")')
     for f in dataclasses.fields(InferenceParams):
         p.add_argument(f"--{f.name.replace('_', '-')}", type=float, default=None, dest=f.name,
                        help=f"inference threshold (default {f.default})")
@@ -27,15 +31,18 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     params = {f.name: getattr(args, f.name) for f in dataclasses.fields(InferenceParams) if getattr(args, f.name) is not None}
-    structure = infer(TemporalTaskModel.load(args.model), **params)
-    if args.format == "json":
-        text = json.dumps(structure.to_dict(closure=args.closure), indent=2) + "\n"
-    elif args.format == "dot":
-        text = structure_dot(structure)
-    else:
-        text = structure_text(structure)
+    model = TemporalTaskModel.load(args.model)
+    text = explain(model, *args.explain, **params) if args.explain else _render(infer(model, **params), args)
     if args.output:
         write_atomic(args.output, text)
     else:
         print(text, end="")
     return 0
+
+
+def _render(structure: TaskStructure, args: argparse.Namespace) -> str:
+    if args.format == "json":
+        return json.dumps(structure.to_dict(closure=args.closure), indent=2) + "\n"
+    if args.format == "dot":
+        return structure_dot(structure)
+    return structure_text(structure)

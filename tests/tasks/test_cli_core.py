@@ -97,3 +97,17 @@ def test_output_into_a_missing_folder_names_the_output(tmp_path):
     r = run_cli("learn", DEMOS, "-o", str(tmp_path / "no" / "m.json"))
     assert r.returncode == 2 and f"{tmp_path / 'no' / 'm.json'}: No such file or directory" in r.stderr
     assert ".tmp" not in r.stderr
+
+
+def test_explain_says_why_two_actions_are_unordered(tmp_path, capsys):
+    model = tmp_path / "m.json"
+    main(["learn", "tasks/muesli/demonstrations", "-o", str(model)])
+    capsys.readouterr()
+    assert main(["infer", str(model), "--explain", "pour milk", "cut banana"]) == 0
+    out = capsys.readouterr().out
+    assert "minority 27%" in out and "removed as contradictory" in out and "no order between them" in out
+    assert main(["infer", str(model), "--explain", "hold bowl", "pour milk"]) == 0
+    out = capsys.readouterr().out
+    assert "fixed hold bowl contains pour milk" in out and "both in subtask" in out
+    r = run_cli("infer", str(model), "--explain", "pour juice", "cut banana")
+    assert r.returncode == 2 and "unknown action 'pour juice'" in r.stderr
