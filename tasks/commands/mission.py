@@ -50,6 +50,17 @@ def _viewer(robot):
     return viewer, sync
 
 
+def _close(viewer, timeout: float = 5.0) -> None:
+    """Close the viewer and wait for its window to go: exiting while GLFW still tears it down
+    crashes the process (MuJoCo issue #790; seen here under Xvfb, where a short grace after the viewer
+    stops running avoids it)."""
+    viewer.close()
+    deadline = time.perf_counter() + timeout
+    while viewer.is_running() and time.perf_counter() < deadline:
+        time.sleep(0.01)
+    time.sleep(0.2)
+
+
 def run(args: argparse.Namespace) -> int:
     if args.viewer and not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
         raise UsageError("--viewer needs a display and none is set (DISPLAY); use --record to render headless")
@@ -100,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"demonstrations: {e}") from None
     finally:
         if viewer is not None:
-            viewer.close()
+            _close(viewer)
     written = recorder.write() if recorder else None
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
