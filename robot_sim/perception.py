@@ -91,6 +91,8 @@ class HeadCamera:
         self._aspect = model.vis.global_.offwidth / model.vis.global_.offheight
 
     def _geom(self, name: str) -> int:
+        if not isinstance(name, str):
+            raise KeyError(f"object names are strings, got {name!r}")
         body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
         if body < 0 or self.model.body_geomnum[body] != 1 or self.model.geom_type[self.model.body_geomadr[body]] != mujoco.mjtGeom.mjGEOM_BOX:
             raise KeyError(f"no box-shaped object {name!r} in the world")

@@ -17,7 +17,7 @@ import typing
 import py_trees
 from py_trees.common import Status
 
-from bt_nodes import HandSlot
+from bt_nodes import HandSlot, TreeBuildError
 from robot_sim import skills as sim_skills
 from robot_sim.robot import Robot
 
@@ -103,6 +103,11 @@ def skill_library(robot: Robot, events: list[SkillEvent]) -> dict[str, typing.Ca
     """Factories for :func:`bt_nodes.build_tree`: verb -> ``(action, obj, hand) -> Behaviour``."""
 
     def factory(make):
-        return lambda action, obj, hand: SkillBehaviour(action, robot, make, obj, hand, events)
+        def build(action: str, obj: str | None, hand) -> py_trees.behaviour.Behaviour:
+            if not obj:  # found when the tree is built, not when the robot looks for nothing
+                raise TreeBuildError(f"{action!r}: the robot's {action.split()[0]} needs an object (\"lift soy_milk\")")
+            return SkillBehaviour(action, robot, make, obj, hand, events)
+
+        return build
 
     return {"lift": factory(lift), "drop": factory(drop)}

@@ -108,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
         result = run_mission(scene, demos, robot=robot, tree_log=args.tree_log, on_tick=on_tick if callbacks else None,
                              on_tree_change=None if args.json else on_tree_change)
     except TreeBuildError as e:
-        raise InputError(f"demonstrations: {e}") from None
+        raise InputError(f"{', '.join(map(str, args.demos or [DEMONSTRATIONS]))}: {e}") from None
     finally:
         if viewer is not None:
             _close(viewer)

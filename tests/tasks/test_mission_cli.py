@@ -105,3 +105,16 @@ def test_demonstrations_of_another_scene_get_a_warning_naming_the_absent_objects
     assert main(["mission", "cleanup", "--scene", five, "--json"]) == 1  # the robot never sees them: deadlock
     err = capsys.readouterr().err
     assert err == "ttm mission: warning: the demonstrations handle objects the scene does not have: cereal_bars, rusk, soy_milk\n"
+
+
+def test_actions_the_robot_cannot_do_name_the_demonstrations(tmp_path, capsys):
+    no_object = {"format": "ttm-demonstration/1", "name": "n", "tracks": {"right": [
+        {"action": "lift", "start": 0, "end": 2}, {"action": "drop", "start": 2, "end": 3}]}}
+    (tmp_path / "plain.json").write_text(json.dumps(no_object))
+    assert main(["mission", "cleanup", "--demos", str(tmp_path / "plain.json")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"ttm mission: error: {tmp_path / 'plain.json'}: 'lift': the robot's lift needs an object")
+    wipe = {"format": "ttm-demonstration/1", "name": "w", "tracks": {"right": [{"action": "wipe", "object": "table", "start": 0, "end": 2}]}}
+    (tmp_path / "wipe.json").write_text(json.dumps(wipe))
+    assert main(["mission", "cleanup", "--demos", str(tmp_path / "wipe.json")]) == 2
+    assert "no skill for 'wipe table'" in capsys.readouterr().err
