@@ -10,6 +10,7 @@ import argparse
 import importlib
 import pkgutil
 import sys
+import warnings
 
 import tasks.commands
 
@@ -30,13 +31,19 @@ def main(argv: list[str] | None = None) -> int:
     from ttm.errors import InputError
 
     args = build_parser().parse_args(argv)
+    warnings.showwarning = lambda message, *_: print(f"ttm {args.command}: warning: {message}", file=sys.stderr)
     try:
         return int(args.run(args) or 0)
     except (UsageError, InputError) as e:
         print(f"ttm {args.command}: error: {e}", file=sys.stderr)
         return 2
-    except OSError as e:  # e.g. an output folder that does not exist
-        print(f"ttm {args.command}: error: {e.filename or ''}: {e.strerror or e}", file=sys.stderr)
+    except BrokenPipeError:  # the reader went away (`ttm ... | head`): nothing left to say
+        sys.stderr.close()
+        return 1
+    except OSError as e:
+        if not e.filename:  # not about a file the user named: an internal error, with its traceback
+            raise
+        print(f"ttm {args.command}: error: {e.filename}: {e.strerror or e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"ttm {args.command}: interrupted", file=sys.stderr)

@@ -1,6 +1,7 @@
 """The ``ttm learn`` and ``ttm infer`` commands, run as a user runs them."""
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -111,3 +112,23 @@ def test_explain_says_why_two_actions_are_unordered(tmp_path, capsys):
     assert "fixed hold bowl contains pour milk" in out and "both in subtask" in out
     r = run_cli("infer", str(model), "--explain", "pour juice", "cut banana")
     assert r.returncode == 2 and "unknown action 'pour juice'" in r.stderr
+
+
+def test_outputs_get_ordinary_permissions(tmp_path):
+    old = os.umask(0o022)
+    try:
+        assert main(["learn", DEMOS, "-o", str(tmp_path / "m.json")]) == 0
+    finally:
+        os.umask(old)
+    assert (tmp_path / "m.json").stat().st_mode & 0o777 == 0o644
+    (tmp_path / "m.json").chmod(0o664)
+    assert main(["learn", DEMOS, "-o", str(tmp_path / "m.json")]) == 0  # replacing keeps the mode
+    assert (tmp_path / "m.json").stat().st_mode & 0o777 == 0o664
+
+
+def test_warnings_are_one_line(tmp_path):
+    (tmp_path / "t.json").write_text(json.dumps({"right_hand": [0, 3, 30, None, 60, 4, 90]}))
+    r = run_cli("learn", "--bimacs", str(tmp_path / "t.json"), "-o", str(tmp_path / "m.json"))
+    assert r.returncode == 0
+    warning = [line for line in r.stderr.splitlines() if "warning" in line]
+    assert warning == [f"ttm learn: warning: {tmp_path / 't.json'}: right_hand, segment 1: null action id skipped"]
