@@ -130,5 +130,5 @@ def test_warnings_are_one_line(tmp_path):
     (tmp_path / "t.json").write_text(json.dumps({"right_hand": [0, 3, 30, None, 60, 4, 90]}))
     r = run_cli("learn", "--bimacs", str(tmp_path / "t.json"), "-o", str(tmp_path / "m.json"))
     assert r.returncode == 0
-    warning = [line for line in r.stderr.splitlines() if "warning" in line]
+    warning = [line for line in r.stderr.splitlines() if "warning:" in line]
     assert warning == [f"ttm learn: warning: {tmp_path / 't.json'}: right_hand, segment 1: null action id skipped"]
