@@ -50,5 +50,7 @@ def main(argv: list[str] | None = None) -> int:
         return 130
 
 
-if __name__ == "__main__":
-    sys.exit(main())
+if __name__ == "__main__":  # python -m tasks.cli: run the imported module, whose UsageError commands raise
+    from tasks.cli import main as _main
+
+    sys.exit(_main())

@@ -59,11 +59,6 @@ class Relation(enum.Enum):
         """True for the seven basic relations (before ... equals)."""
         return self.index <= 6
 
-    @property
-    def is_concurrent(self) -> bool:
-        """True when the two intervals share time (everything but before/meets and their inverses)."""
-        return self not in PRECEDENCE_RELATIONS
-
     def __str__(self) -> str:
         return self.value
 
@@ -72,7 +67,6 @@ RELATIONS: tuple[Relation, ...] = tuple(Relation)
 _INDEX = {r: i for i, r in enumerate(RELATIONS)}
 INVERSE_INDEX = np.array([7, 8, 9, 10, 11, 12, 6, 0, 1, 2, 3, 4, 5])
 """``INVERSE_INDEX[i]`` is the index of the inverse of relation ``i``."""
-PRECEDENCE_RELATIONS = frozenset({Relation.BEFORE, Relation.MEETS, Relation.AFTER, Relation.MET_BY})
 
 
 def parse_relation(name: str) -> Relation:

@@ -123,8 +123,8 @@ class _Inference:
     def __init__(self, a: ModelArrays, p: InferenceParams):
         self.p = p
         support = np.diag(a.together) if a.actions else np.zeros(0)
-        keep = support > p.support * a.total_weight if a.total_weight > 0 else np.zeros(len(a.actions), bool)
-        keep |= (support > 0) & (p.support == 0)
+        # "less than 10% is left out": an action at exactly the threshold stays (a tolerance for float sums)
+        keep = (support > 0) & (support >= p.support * a.total_weight * (1 - 1e-9))
         self.left_out = tuple(
             (name, f"appears in {support[i] / a.total_weight:.0%} of the demonstrations' weight "
                    f"(support threshold {p.support:.0%})" if a.total_weight > 0 else "no demonstrations")
@@ -322,7 +322,7 @@ class _Inference:
             if self.mostly[i, j]:
                 minority = min(self.prec[i, j], self.prec[j, i]) / both
                 verdict = "removed as contradictory" if self.removed[i, j] else "kept"
-                lines.append(f"  step 1: {counts}; minority {minority:.0%} (removed from {p.contradiction:.0%}): {verdict}")
+                lines.append(f"  step 1: {counts}; minority {minority:.0%} (threshold {p.contradiction:.0%}): {verdict}")
             else:
                 lines.append(f"  step 1: {counts}; not mostly precedence (or predominantly concurrent): no contradiction")
         fixed = self.fixed.get((min(i, j), max(i, j)))

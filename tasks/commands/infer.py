@@ -13,6 +13,8 @@ from ttm.model import TemporalTaskModel
 from ttm.render import structure_dot, structure_text
 from ttm.structure import TaskStructure
 
+from tasks.cli import UsageError
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("infer", help="infer subtasks and temporal constraints from a model",
@@ -31,6 +33,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     params = {f.name: getattr(args, f.name) for f in dataclasses.fields(InferenceParams) if getattr(args, f.name) is not None}
+    if args.explain and (args.format != "text" or args.closure):
+        raise UsageError("--explain prints text; --format and --closure apply to the structure")
     model = TemporalTaskModel.load(args.model)
     text = explain(model, *args.explain, **params) if args.explain else _render(infer(model, **params), args)
     if args.output:

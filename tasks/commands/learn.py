@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 from ttm.allen import DEFAULT_MARGIN
@@ -29,8 +30,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.fps is not None and not args.bimacs:
         raise UsageError("--fps applies only with --bimacs")
-    if args.weight is not None and not args.weight >= 0:
-        raise UsageError(f"--weight must be >= 0, got {args.weight}")
+    if args.fps is not None and not (math.isfinite(args.fps) and args.fps > 0):
+        raise UsageError(f"--fps must be a positive number of frames per second, got {args.fps}")
+    if args.weight is not None and not (math.isfinite(args.weight) and args.weight >= 0):
+        raise UsageError(f"--weight must be a finite number >= 0, got {args.weight}")
+    if args.margin is not None and not (math.isfinite(args.margin) and args.margin >= 0):
+        raise UsageError(f"--margin must be a finite number of seconds >= 0, got {args.margin}")
     if args.model:
         model = TemporalTaskModel.load(args.model)
         if args.margin is not None and args.margin != model.margin:
@@ -39,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
         model = TemporalTaskModel(DEFAULT_MARGIN if args.margin is None else args.margin)
     demos = []
     for path in args.inputs:  # read and validate everything before the model changes
-        demos += load_bimacs(path, args.fps or BIMACS_FPS) if args.bimacs else load_demonstrations(path)
+        demos += load_bimacs(path, BIMACS_FPS if args.fps is None else args.fps) if args.bimacs else load_demonstrations(path)
     model.update(demos, args.weight)
     model.save(args.output)
     print(f"{args.output}: {len(model.actions)} actions from {model.n_demonstrations} demonstrations "

@@ -132,3 +132,32 @@ def test_warnings_are_one_line(tmp_path):
     assert r.returncode == 0
     warning = [line for line in r.stderr.splitlines() if "warning:" in line]
     assert warning == [f"ttm learn: warning: {tmp_path / 't.json'}: right_hand, segment 1: null action id skipped"]
+
+
+@pytest.mark.parametrize("flags, message", [
+    (["--bimacs", "--fps", "0"], "--fps must be a positive number"),
+    (["--bimacs", "--fps", "nan"], "--fps must be a positive number"),
+    (["--weight", "inf"], "--weight must be a finite number"),
+    (["--margin", "-1"], "--margin must be a finite number"),
+])
+def test_bad_flags_are_named(tmp_path, flags, message):
+    r = run_cli("learn", DEMOS, "-o", str(tmp_path / "m.json"), *flags)
+    assert r.returncode == 2 and message in r.stderr and not (tmp_path / "m.json").exists()
+
+
+def test_explain_is_text_only(tmp_path):
+    main(["learn", DEMOS, "-o", str(tmp_path / "m.json")])
+    r = run_cli("infer", str(tmp_path / "m.json"), "--explain", "lift rusk", "drop rusk", "--format", "json")
+    assert r.returncode == 2 and "--explain prints text" in r.stderr
+
+
+def test_support_threshold_is_inclusive():
+    from ttm.demonstration import Demonstration, Segment
+    from ttm.inference import infer
+
+    demos = [Demonstration(f"d{k}", {"r": (Segment(0, 1, "lift", "a"),)}) for k in range(9)]
+    demos.append(Demonstration("rare", {"r": (Segment(0, 1, "lift", "a"), Segment(2, 3, "wipe", "b"))}))
+    model = TemporalTaskModel()
+    model.update(demos)
+    assert "wipe b" not in {a for a, _ in infer(model, support=0.1).left_out}  # exactly 10%: kept
+    assert "wipe b" in {a for a, _ in infer(model, support=0.11).left_out}
