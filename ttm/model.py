@@ -316,29 +316,46 @@ class TemporalTaskModel:
         if not isinstance(d, dict) or d.get("format") != MODEL_FORMAT:
             got = d.get("format") if isinstance(d, dict) else type(d).__name__
             raise ModelError(f"{where}not a {MODEL_FORMAT} document (format: {got!r})")
+        item = "the document"
         try:
-            model = cls(d["margin"])
-            actions = [a["name"] for a in d["actions"]]
-            model._ids(actions)
-            for a in d["actions"]:
-                i = model._index[a["name"]]
-                model._together[i, i] = _units(a["support"])
-            for k, e in enumerate(d["edges"]):
-                ia, ib = model._id(e["from"]), model._id(e["to"])
-                model._together[ia, ib] = model._together[ib, ia] = _units(e["together"])
-                model._first[ia, ib], model._first[ib, ia] = (int(v) for v in e["first_before"])
-                for name, value in e["frequencies"].items():
+            model = cls(_field(d, "margin", float))
+            actions = _field(d, "actions", list)
+            for k, a in enumerate(actions):
+                item = f"action {k}"
+                name = _field(a, "name", str)
+                if name in model._index:
+                    raise ValueError(f"{name!r} is listed twice")
+                i = model._ids([name])[0]
+                model._together[i, i] = _units(_field(a, "support", float))
+            seen = set()
+            for k, e in enumerate(_field(d, "edges", list)):
+                item = f"edge {k}"
+                a, b = _field(e, "from", str), _field(e, "to", str)
+                item = f"edge {k} ({a!r} -> {b!r})"
+                ia, ib = model._id(a), model._id(b)
+                if ia == ib or frozenset((a, b)) in seen:
+                    raise ValueError("an edge joins two different actions, once per pair")
+                seen.add(frozenset((a, b)))
+                model._together[ia, ib] = model._together[ib, ia] = _units(_field(e, "together", float))
+                first = _field(e, "first_before", list)
+                if len(first) != 2 or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in first):
+                    raise ValueError(f"'first_before' must be two counts >= 0, got {first!r}")
+                model._first[ia, ib], model._first[ib, ia] = first
+                for name, value in _field(e, "frequencies", dict).items():
                     r = parse_relation(name).index
-                    model._freq[ia, ib, r] = _units(value)
-                    model._freq[ib, ia, INVERSE_INDEX[r]] = _units(value)
-            for f in d.get("forbidden", []):
-                model._forbidden.add((f["from"], parse_relation(f["relation"]).index, f["to"]))
-            model._count = int(d["demonstrations"])
-            model._total = _units(d["total_weight"])
-        except ModelError as e:
-            raise ModelError(f"{where}{e}") from None
-        except (KeyError, TypeError, ValueError, AttributeError) as e:
-            raise ModelError(f"{where}malformed model: {type(e).__name__}: {e}") from None
+                    model._freq[ia, ib, r] = model._freq[ib, ia, INVERSE_INDEX[r]] = _units(value)
+            for k, f in enumerate(d.get("forbidden", [])):
+                item = f"forbidden rule {k}"
+                model._forbidden.add((_field(f, "from", str), parse_relation(_field(f, "relation", str)).index, _field(f, "to", str)))
+            item = "the document"
+            count = _field(d, "demonstrations", int)
+            if count < 0:
+                raise ValueError(f"'demonstrations' must be >= 0, got {count}")
+            model._count, model._total = count, _units(_field(d, "total_weight", float))
+        except (ModelError, KeyError, TypeError, ValueError) as e:
+            message = e.args[0] if isinstance(e, KeyError) else e
+            raise ModelError(f"{where}{item}: {message}") from None
+        model._apply_forbidden()
         return model
 
     @classmethod
@@ -368,7 +385,19 @@ def _upper_pairs(size: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _units(value: Any) -> int:
-    v = float(value)
-    if not math.isfinite(v) or v < 0:
-        raise ValueError(f"weight {value!r} is not a finite number >= 0")
-    return int(round(v / WEIGHT_QUANTUM))
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+        raise ValueError(f"a weight must be a finite number >= 0, got {value!r}")
+    return int(round(value / WEIGHT_QUANTUM))
+
+
+def _field(d: Any, key: str, kind: type) -> Any:
+    """``d[key]``, which must be a ``kind`` (a float may be written as an integer)."""
+    if not isinstance(d, dict):
+        raise ValueError(f"expected an object, got {d!r}")
+    if key not in d:
+        raise ValueError(f"missing key {key!r}")
+    value = d[key]
+    kinds = (int, float) if kind is float else (kind,)
+    if isinstance(value, bool) or not isinstance(value, kinds):
+        raise ValueError(f"{key!r} must be {'a number' if kind in (int, float) else 'a ' + kind.__name__}, got {value!r}")
+    return value

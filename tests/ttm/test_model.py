@@ -141,7 +141,7 @@ def test_save_is_atomic(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("text, message", [
     ("", "empty file"), ("{", "malformed JSON"), ('{"format": "ttm-model/2"}', "not a ttm-model/1"),
-    ('{"format": "ttm-model/1", "margin": 0.33}', "malformed model"),
+    ('{"format": "ttm-model/1", "margin": 0.33}', "the document: missing key 'actions'"),
 ])
 def test_bad_model_files(tmp_path, text, message):
     (tmp_path / "m.json").write_text(text)
@@ -157,3 +157,28 @@ def test_margin_decides_the_relation():
     crisp.add(near)
     assert soft.frequencies("lift a", "drop a")[Relation.MEETS] == 1
     assert crisp.frequencies("lift a", "drop a")[Relation.BEFORE] == 1
+
+
+def _saved(tmp_path):
+    m = TemporalTaskModel()
+    m.update([CEREALS_FIRST, MILK_FIRST])
+    m.save(tmp_path / "m.json")
+    return json.loads((tmp_path / "m.json").read_text())
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda d: d["edges"][0].update(to=d["edges"][0]["from"]), "edge 0 ('pour cereals' -> 'pour cereals'): an edge joins two different actions"),
+    (lambda d: d["edges"].append(dict(d["edges"][0])), "edge 1 ('pour cereals' -> 'pour milk'): an edge joins two different actions, once per pair"),
+    (lambda d: d["edges"][0]["frequencies"].update(before="9"), "edge 0 ('pour cereals' -> 'pour milk'): a weight must be a finite number >= 0, got '9'"),
+    (lambda d: d["edges"][0].update(to="pour tea"), "edge 0 ('pour cereals' -> 'pour tea'): unknown action 'pour tea'"),
+    (lambda d: d.update(demonstrations=-1), "the document: 'demonstrations' must be >= 0"),
+    (lambda d: d.update(actions=None), "the document: 'actions' must be a list, got None"),
+    (lambda d: d["actions"][1].pop("support"), "action 1: missing key 'support'"),
+])
+def test_bad_model_items_are_named(tmp_path, change, message):
+    d = _saved(tmp_path)
+    change(d)
+    (tmp_path / "m.json").write_text(json.dumps(d))
+    with pytest.raises(ModelError) as e:
+        TemporalTaskModel.load(tmp_path / "m.json")
+    assert str(e.value).startswith(f"{tmp_path / 'm.json'}: ") and message in str(e.value)
