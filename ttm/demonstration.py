@@ -138,9 +138,11 @@ class Demonstration:
             got = "no 'format' key" if "format" not in d else f"format {d['format']!r}"
             raise DemonstrationError(f"unknown format tag ({got}; expected {DEMONSTRATION_FORMAT!r})", file, name)
         weight = _check_weight(d.get("weight", 1.0), file, name)
-        tracks = d.get("tracks")
-        if not isinstance(tracks, dict) or not tracks:
+        if "tracks" not in d:
             raise DemonstrationError("missing key 'tracks' (an object of track name -> segments)", file, name)
+        tracks = d["tracks"]
+        if not isinstance(tracks, dict) or not tracks:
+            raise DemonstrationError(f"'tracks' must be a non-empty object of track name -> segments, got {tracks!r}", file, name)
         parsed = {}
         for track, items in tracks.items():
             if not isinstance(items, list):

@@ -54,6 +54,7 @@ from ttm.files import write_atomic
 from ttm.structure import FixedRelation, Subtask, TaskStructure
 
 SPEC_FORMAT = "ttm-task-spec/1"
+SPEC_KEYS = frozenset({"format", "name", "hands", "pause", "clearance", "sync", "margin", "subtasks", "precedence"})
 
 
 class SpecError(InputError):
@@ -248,6 +249,9 @@ def _parse_spec(d: Any) -> TaskSpec:
     if not isinstance(d, dict) or d.get("format") != SPEC_FORMAT:
         got = d.get("format") if isinstance(d, dict) else type(d).__name__
         raise SpecError(f"not a {SPEC_FORMAT} document (format: {got!r})")
+    unknown = set(d) - SPEC_KEYS
+    if unknown:  # a misspelt "precedence" would otherwise give a task without any order
+        raise SpecError(f"unknown key(s) {', '.join(sorted(map(repr, unknown)))} (valid: {', '.join(sorted(SPEC_KEYS))})")
     hands = _names(d.get("hands", ["left", "right"]), "hands")
     subtasks = [_parse_subtask(s, i, hands) for i, s in enumerate(_list(_get(d, "subtasks", "spec"), "subtasks"))]
     precedence = []

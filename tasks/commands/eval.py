@@ -112,6 +112,8 @@ def checked_options(args: argparse.Namespace) -> tuple[Noise, dict[str, float]]:
         raise UsageError(f"--seed must be >= 0, got {args.seed}")
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    if args.plot and pathlib.Path(args.plot).suffix.lower() != ".png":
+        raise UsageError(f"--plot {args.plot}: the figure is written as PNG; name a .png file")
     for flag, out in (("--plot", args.plot), ("--json", args.json)):
         if out and pathlib.Path(out).is_dir():
             raise UsageError(f"{flag} {out}: is a folder; name the file to write")

@@ -64,3 +64,9 @@ def test_noise_a_later_dataset_cannot_take_fails_before_any_evaluation(tmp_path,
     captured = capsys.readouterr()
     assert "spec.json" in captured.err and captured.err.count("\n") == 1
     assert captured.out == ""  # muesli was not evaluated first
+
+
+def test_plot_must_be_png(tmp_path, capsys):
+    assert main(["eval", "muesli", "--scenarios", "1", "--plot", str(tmp_path / "fig.jpg")]) == 2
+    assert "name a .png file" in capsys.readouterr().err
+    assert not (tmp_path / "fig.jpg").exists()

@@ -107,3 +107,9 @@ def test_bimacs_unknown_action_id(tmp_path):
     (tmp_path / "t.json").write_text(json.dumps({"right_hand": [0, 99, 10]}))
     with pytest.raises(DemonstrationError, match=r"t.json: demonstration 't': right_hand, segment 0: unknown action id 99"):
         load_bimacs(tmp_path / "t.json")
+
+
+def test_empty_tracks_are_not_called_missing(tmp_path):
+    (tmp_path / "e.json").write_text(json.dumps({**GOOD, "tracks": {}}))
+    with pytest.raises(DemonstrationError, match="'tracks' must be a non-empty object"):
+        load_demonstrations(tmp_path / "e.json")

@@ -321,3 +321,12 @@ def test_branching_meets_chain_is_an_error():
     d["subtasks"][0]["constraints"].append({"from": "hold bowl", "relation": "meets", "to": "pour cup"})
     with pytest.raises(SpecError, match="branches"):
         TaskSpec.from_dict(d)
+
+
+def test_unknown_spec_keys_are_errors():
+    from ttm.synthetic import SpecError, TaskSpec
+
+    d = {"format": "ttm-task-spec/1", "name": "x", "subtasks": [{"name": "a", "actions": [{"verb": "lift", "object": "o", "duration": [1, 2]}]}],
+         "before": [{"from": "a", "to": "a"}]}
+    with pytest.raises(SpecError, match="unknown key\\(s\\) 'before'"):
+        TaskSpec.from_dict(d)
