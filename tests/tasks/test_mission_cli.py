@@ -118,3 +118,15 @@ def test_actions_the_robot_cannot_do_name_the_demonstrations(tmp_path, capsys):
     (tmp_path / "wipe.json").write_text(json.dumps(wipe))
     assert main(["mission", "cleanup", "--demos", str(tmp_path / "wipe.json")]) == 2
     assert "no skill for 'wipe table'" in capsys.readouterr().err
+
+
+def test_record_folder_holds_only_this_runs_frames(tmp_path, capsys):
+    out = tmp_path / "frames"
+    out.mkdir()
+    (out / "frame_00999.png").write_bytes(b"an earlier run")
+    synthetic = sorted(str(p) for p in DEMONSTRATIONS.glob("synthetic_*.json"))
+    assert main(["mission", "cleanup", "--demos", *synthetic, "--record", str(out), "--json"]) == 1
+    sim_time = json.loads(capsys.readouterr().out)["sim_time_s"]
+    frames = sorted(p.name for p in out.iterdir())
+    assert "frame_00999.png" not in frames and abs(len(frames) - sim_time * FPS) <= 2
+    assert not list(tmp_path.glob(".*.tmp*"))
