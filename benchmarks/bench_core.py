@@ -37,8 +37,9 @@ def _best(fn, repeat: int = 3) -> float:
 
 
 def _task_demos(rng: random.Random, n_actions: int, n_demos: int) -> list[Demonstration]:
-    """Demonstrations of a task of bimanual subtasks (3 actions each, a hold containing a chain of two)
-    in random subtask order, with a precedence between every other pair of consecutive subtasks."""
+    """Demonstrations of a task of ``n_actions`` actions: bimanual subtasks (3 actions each, a hold
+    containing a chain of two) in random order, with a precedence between every other pair of
+    consecutive subtasks, and one or two single-action subtasks to make up the count."""
     k = n_actions // 3
     demos = []
     for d in range(n_demos):
@@ -55,6 +56,9 @@ def _task_demos(rng: random.Random, n_actions: int, n_demos: int) -> list[Demons
             right.append(Segment(t + 0.5, t + 0.5 + d1, "lift", f"p{s}"))
             right.append(Segment(t + 0.5 + d1, t + 0.5 + d1 + d2, "pour", f"p{s}"))
             t += hold + rng.uniform(0.5, 1.0)
+        for extra in range(n_actions - 3 * k):
+            right.append(Segment(t, t + 1.0, "wipe", f"w{extra}"))
+            t += 1.5
         demos.append(Demonstration(f"d{d}", {"left": tuple(left), "right": tuple(right)}))
     return demos
 

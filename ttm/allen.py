@@ -209,7 +209,8 @@ def relate_arrays(
     ambiguous = np.flatnonzero(result < 0)
     if ambiguous.size:
         ladder = _margin_ladder(float(margin))
-        for chunk in np.array_split(ambiguous, max(1, ambiguous.size // 2048)):
+        for start in range(0, ambiguous.size, 2048):  # bounds the (pairs x ladder) arrays
+            chunk = ambiguous[start:start + 2048]
             mn = np.minimum(size[chunk, None], ladder[None, :])
             codes = _relation_codes(ss[chunk, None], ee[chunk, None], es[chunk, None], se[chunk, None], mn)
             first = np.argmax(codes >= 0, axis=1)  # the ladder ends at 0, where exactly one holds

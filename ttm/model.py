@@ -206,9 +206,10 @@ class TemporalTaskModel:
         return int(round(w / WEIGHT_QUANTUM))
 
     def _count_pairs(self, ids, starts, ends, units, offsets, sizes, demos: range) -> None:
-        i = np.concatenate([_upper_pairs(int(sizes[k]))[0] + offsets[k] for k in demos])
-        j = np.concatenate([_upper_pairs(int(sizes[k]))[1] + offsets[k] for k in demos])
-        w = np.concatenate([np.full(_upper_pairs(int(sizes[k]))[0].size, units[k], dtype=np.int64) for k in demos])
+        pairs = [_upper_pairs(int(sizes[k])) for k in demos]
+        i = np.concatenate([p[0] + offsets[k] for p, k in zip(pairs, demos)])
+        j = np.concatenate([p[1] + offsets[k] for p, k in zip(pairs, demos)])
+        w = np.repeat(units[demos.start:demos.stop], [p[0].size for p in pairs])
         keep = ids[i] != ids[j]
         i, j, w = i[keep], j[keep], w[keep]
         rel = relate_arrays(starts[i], ends[i], starts[j], ends[j], self.margin)
