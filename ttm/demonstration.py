@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping
 
 from ttm.errors import InputError
-from ttm.files import write_atomic
+from ttm.files import read_json, write_atomic
 
 DEMONSTRATION_FORMAT = "ttm-demonstration/1"
 
@@ -202,19 +202,6 @@ def _check_track(segments: tuple[Segment, ...], file: str | None, demo: str, tra
 # --------------------------------------------------------------------------------------------------
 
 
-def _read_json(path: pathlib.Path) -> Any:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise DemonstrationError(f"cannot read: {e}", str(path)) from None
-    if not text.strip():
-        raise DemonstrationError("empty file", str(path))
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as e:
-        raise DemonstrationError(f"malformed JSON at line {e.lineno}, column {e.colno}: {e.msg}", str(path)) from None
-
-
 def _files(path: pathlib.Path) -> list[pathlib.Path]:
     if path.is_dir():
         files = sorted(p for p in path.rglob("*.json") if p.is_file())
@@ -237,7 +224,7 @@ def load_demonstrations(path: str | pathlib.Path) -> list[Demonstration]:
     """
     demos: list[Demonstration] = []
     for file in _files(pathlib.Path(path)):
-        data = _read_json(file)
+        data = read_json(file, "demonstrations", DemonstrationError)
         items = data if isinstance(data, list) else [data]
         if not items:
             raise DemonstrationError("empty array: no demonstrations", str(file))
@@ -322,5 +309,5 @@ def load_bimacs(path: str | pathlib.Path, fps: float = BIMACS_FPS) -> list[Demon
     demos = []
     for file in _files(root):
         name = str(file.relative_to(root).with_suffix("")) if root.is_dir() else file.stem
-        demos.append(bimacs_from_dict(_read_json(file), name, fps, str(file)))
+        demos.append(bimacs_from_dict(read_json(file, "bimacs ground truth", DemonstrationError), name, fps, str(file)))
     return demos

@@ -30,7 +30,6 @@ violate one true constraint (generated from the dataset's spec with that constra
 from __future__ import annotations
 
 import concurrent.futures
-import json
 import math
 import multiprocessing
 import os
@@ -43,6 +42,7 @@ import numpy as np
 from ttm.allen import DEFAULT_MARGIN, RELATIONS, Relation
 from ttm.demonstration import Demonstration, Segment, load_demonstrations, split_action
 from ttm.errors import InputError
+from ttm.files import read_json
 from ttm.inference import infer
 from ttm.model import TemporalTaskModel
 from ttm.structure import FixedRelation, TaskStructure
@@ -119,12 +119,9 @@ def load_truth(path: str | pathlib.Path) -> TaskStructure:
     """
     path = pathlib.Path(path)
     what = "not a valid ttm-structure/1 ground truth"
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{path}: missing (a dataset folder holds its ground truth as a ttm-structure/1 file)") from None
-    except (OSError, ValueError) as e:
-        raise InputError(f"{path}: cannot read the ground truth: {e}") from None
+    if not path.exists():
+        raise InputError(f"{path}: missing (a dataset folder holds its ground truth as a ttm-structure/1 file)")
+    doc = read_json(path, "the ground truth")
     try:
         truth = TaskStructure.from_dict(doc)
     except InputError as e:

@@ -1,10 +1,34 @@
-"""Atomic file output: a file is replaced whole or not at all."""
+"""Files: JSON input with errors that name the file, and atomic output (replaced whole or not at all)."""
 
 from __future__ import annotations
 
+import json
 import os
 import pathlib
 import tempfile
+from typing import Any
+
+from ttm.errors import InputError
+
+
+def read_json(path: str | os.PathLike, what: str = "file", error: type[InputError] = InputError) -> Any:
+    """The JSON document in ``path``.
+
+    Raises:
+        error: ``"<path>: <reason>"`` for an unreadable, empty or malformed file.
+    """
+    try:
+        text = pathlib.Path(path).read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise error(f"{path}: cannot read {what}: not UTF-8 text") from None
+    except OSError as e:
+        raise error(f"{path}: cannot read {what}: {e.strerror or e}") from None
+    if not text.strip():
+        raise error(f"{path}: empty file")
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as e:
+        raise error(f"{path}: malformed JSON at line {e.lineno}, column {e.colno}: {e.msg}") from None
 
 
 def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:

@@ -22,7 +22,7 @@ import numpy as np
 from ttm.allen import DEFAULT_MARGIN, INVERSE_INDEX, RELATIONS, Relation, parse_relation, relate_arrays
 from ttm.demonstration import Demonstration
 from ttm.errors import InputError
-from ttm.files import write_atomic
+from ttm.files import read_json, write_atomic
 
 MODEL_FORMAT = "ttm-model/1"
 WEIGHT_QUANTUM = 1e-6
@@ -366,16 +366,7 @@ class TemporalTaskModel:
         Raises:
             ModelError: for a missing, empty or malformed file, naming it.
         """
-        try:
-            text = pathlib.Path(path).read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as e:
-            raise ModelError(f"{path}: cannot read model: {getattr(e, 'strerror', None) or e}") from None
-        if not text.strip():
-            raise ModelError(f"{path}: empty file")
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as e:
-            raise ModelError(f"{path}: malformed JSON at line {e.lineno}, column {e.colno}: {e.msg}") from None
+        data = read_json(path, "model", ModelError)
         return cls.from_dict(data, str(path))
 
 

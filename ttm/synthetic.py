@@ -50,7 +50,7 @@ import numpy as np
 from ttm.allen import DEFAULT_MARGIN, Relation, parse_relation, relate
 from ttm.demonstration import Demonstration, Segment, action_name
 from ttm.errors import InputError
-from ttm.files import write_atomic
+from ttm.files import read_json, write_atomic
 from ttm.structure import FixedRelation, Subtask, TaskStructure
 
 SPEC_FORMAT = "ttm-task-spec/1"
@@ -337,11 +337,7 @@ def load_spec(path: str | pathlib.Path) -> TaskSpec:
     Raises:
         SpecError: for an unreadable file, malformed JSON or an invalid spec.
     """
-    try:
-        data = json.loads(pathlib.Path(path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise SpecError(f"{path}: cannot read task spec: {e}") from None
-    return TaskSpec.from_dict(data, str(path))
+    return TaskSpec.from_dict(read_json(path, "task spec", SpecError), str(path))
 
 
 # --------------------------------------------------------------------------------------------------
