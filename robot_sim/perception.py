@@ -100,7 +100,9 @@ class HeadCamera:
 
     def visible_fraction(self, data: mujoco.MjData, name: str) -> float:
         """The share of object ``name``'s image (projected area) that no other geom hides from the camera."""
-        geom = self._geom(name)
+        return self._visible_fraction(data, self._geom(name))
+
+    def _visible_fraction(self, data: mujoco.MjData, geom: int) -> float:
         half = self.model.geom_size[geom]
         rot = data.geom_xmat[geom].reshape(3, 3)
         points = data.geom_xpos[geom] + (self._unit_points * half) @ rot.T
@@ -142,10 +144,10 @@ class HeadCamera:
         Raises:
             KeyError: for a name that is no object of the world.
         """
-        fraction = self.visible_fraction(data, name)
+        geom = self._geom(name)
+        fraction = self._visible_fraction(data, geom)
         if fraction < self.min_visible_fraction:
             return Observation(name, fraction, False)
-        geom = self._geom(name)
         rot = data.geom_xmat[geom].reshape(3, 3)
         return Observation(
             name,
