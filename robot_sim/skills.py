@@ -71,6 +71,9 @@ def blocked(other: str) -> str:
 class Skill:
     """A state machine stepped by the caller, ending in SUCCESS or FAILURE with a reason.
 
+    A subclass has one method ``_<phase>`` per phase (``_looking``, ``_approach``, ...); :meth:`step` calls
+    the current one, starting from ``first_phase``.
+
     Attributes:
         status: RUNNING until the skill ends.
         reason: why it failed ('' otherwise).
@@ -101,7 +104,7 @@ class Skill:
         elif now - self.started > self.timeout:
             self._halt(TIMEOUT)
             return self.status
-        self._step(now)
+        getattr(self, "_" + self.phase)()  # the method of the current phase
         return self.status
 
     def cancel(self) -> None:
@@ -114,9 +117,6 @@ class Skill:
         if self.hand is not None:
             self.robot.arms[self.hand].stop()
         self._fail(reason)
-
-    def _step(self, now: float) -> None:
-        raise NotImplementedError
 
     def _enter(self, phase: str) -> None:
         self.phase = phase
@@ -168,7 +168,7 @@ class Locate(Skill):
         super().__init__(robot, name)
         self.observation: Observation | None = None
 
-    def _step(self, now: float) -> None:
+    def _looking(self) -> None:
         obs = self._look()
         if obs is None:
             return
@@ -201,9 +201,6 @@ class Lift(Skill):
 
     timeout = LIFT_TIMEOUT
     first_phase = "looking"
-
-    def _step(self, now: float) -> None:
-        getattr(self, "_" + self.phase)()
 
     def _looking(self) -> None:
         obs = self._look()
@@ -289,9 +286,6 @@ class Drop(Skill):
     """
 
     timeout = DROP_TIMEOUT
-
-    def _step(self, now: float) -> None:
-        getattr(self, "_" + self.phase)()
 
     def drop_spot(self) -> tuple[int, np.ndarray]:
         """The spot along the box's longer inner side with the lowest pile, and its centre at rim height."""
