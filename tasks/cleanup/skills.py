@@ -20,6 +20,7 @@ from py_trees.common import Status
 from bt_nodes import HandSlot, TreeBuildError
 from robot_sim import skills as sim_skills
 from robot_sim.robot import Robot
+from ttm.demonstration import split_action
 
 _STATUS = {
     sim_skills.Status.RUNNING: Status.RUNNING,
@@ -91,23 +92,15 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
         self.skill = None
 
 
-def lift(robot: Robot, obj: str, hand: str | None) -> sim_skills.Skill:
-    return sim_skills.Lift(robot, obj, hand)
-
-
-def drop(robot: Robot, obj: str, hand: str | None) -> sim_skills.Skill:
-    return sim_skills.Drop(robot, obj, hand)
-
-
 def skill_library(robot: Robot, events: list[SkillEvent]) -> dict[str, typing.Callable[..., py_trees.behaviour.Behaviour]]:
     """Factories for :func:`bt_nodes.build_tree`: verb -> ``(action, obj, hand) -> Behaviour``."""
 
     def factory(make):
         def build(action: str, obj: str | None, hand) -> py_trees.behaviour.Behaviour:
             if not obj:  # found when the tree is built, not when the robot looks for nothing
-                raise TreeBuildError(f"{action!r}: the robot's {action.split()[0]} needs an object (\"lift soy_milk\")")
+                raise TreeBuildError(f"{action!r}: the robot's {split_action(action)[0]} needs an object (\"lift soy_milk\")")
             return SkillBehaviour(action, robot, make, obj, hand, events)
 
         return build
 
-    return {"lift": factory(lift), "drop": factory(drop)}
+    return {"lift": factory(sim_skills.Lift), "drop": factory(sim_skills.Drop)}
