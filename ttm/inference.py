@@ -36,7 +36,7 @@ from ttm.errors import InputError
 from ttm.model import ModelArrays, TemporalTaskModel
 from ttm.structure import FixedRelation, Subtask, TaskStructure
 
-B, M, AF, MB = (Relation.BEFORE.index, Relation.MEETS.index, Relation.AFTER.index, Relation.MET_BY.index)
+B, M, MB = Relation.BEFORE.index, Relation.MEETS.index, Relation.MET_BY.index
 CONCURRENCY_GROUPS: tuple[tuple[Relation, ...], ...] = (
     (Relation.EQUALS,),
     (Relation.STARTS, Relation.FINISHES, Relation.STARTED_BY, Relation.FINISHED_BY),
@@ -151,9 +151,13 @@ class _Inference:
         with np.errstate(divide="ignore", invalid="ignore"):
             self.share = np.where(self.together[:, :, None] > 0, f / self.together[:, :, None], 0.0)
             self.prec_share = np.where(total > 0, self.prec / total, 0.0)
-        # A recurring action is concurrent with each partner once per demonstration and before/after it
-        # otherwise: such a pair is concurrent, not a contradictory precedence.
-        concurrent = self.share[:, :, _CONCURRENT].max(axis=2, initial=0.0) > p.dominance
+        # The predominant concurrent relation of each pair (step 3 fixes it). A recurring action is concurrent
+        # with each partner once per demonstration and before/after it otherwise: such a pair is concurrent,
+        # not a contradictory precedence.
+        concurrency = self.share[:, :, _CONCURRENT]
+        self.best = _CONCURRENT[np.argmax(concurrency, axis=2)]
+        self.best_share = concurrency.max(axis=2)
+        concurrent = self.best_share > p.dominance
         self.mostly = (both > 0) & (both >= p.precedence_share * total) & ~concurrent
         self.removed = self.mostly & (minority >= p.contradiction)
 
@@ -179,9 +183,7 @@ class _Inference:
             self._try_fix(i, j, Relation.MEETS)  # a chain of meets is always consistent
 
     def identify_concurrency(self) -> None:
-        share = self.share[:, :, _CONCURRENT]
-        best = _CONCURRENT[np.argmax(share, axis=2)]
-        best_share = np.max(share, axis=2) if share.size else share.sum(axis=2)
+        best, best_share = self.best, self.best_share
         upper = np.triu(np.ones_like(best_share, dtype=bool), 1)
         cand = upper & (best_share > self.p.dominance) & ~self.removed
         self.discarded: list[tuple[str, Relation, str]] = []
@@ -211,9 +213,9 @@ class _Inference:
         for k, m in enumerate(members):
             own[k, [i for i in m if counts[i] == 1]] = 1.0
         before = ~self.removed & (self.prec_share > self.p.dominance) & (self.prec > self.prec.T)
-        pairs = own @ np.ones((n, n)) @ own.T
+        has_own = own.any(axis=1)
         bad = own @ (~before).astype(float) @ own.T
-        order = (pairs > 0) & (bad == 0)
+        order = has_own[:, None] & has_own[None, :] & (bad == 0)
         np.fill_diagonal(order, False)
         return order
 
@@ -331,7 +333,7 @@ class _Inference:
             step = 2 if r is Relation.MEETS else 3
             lines.append(f"  step {step}: fixed {a} {r.value} {b}")
         else:
-            share, best = max(((self.share[i, j, r], RELATIONS[r]) for r in _CONCURRENT), key=lambda x: x[0])
+            share, best = self.best_share[i, j], RELATIONS[self.best[i, j]]
             concurrent = f"{best.value} in {share:.0%}" if share > 0 else "no concurrent relation"
             lines.append(f"  steps 2-3: meets in {self.share[i, j, M]:.0%}, {concurrent} of the demonstrations showing "
                          f"both (fixed above {p.dominance:.0%}): nothing fixed")
