@@ -129,8 +129,9 @@ class _AttemptTracker:
         self.attempts: list[Attempt] = []
 
     def update(self, selector, robot: Robot, events: list[SkillEvent]) -> None:
+        running = selector.running  # a property that builds a tuple: once per tick, not once per subtask
         for name, started in selector.attempts.items():
-            finished = started - (1 if name in selector.running else 0)
+            finished = started - (1 if name in running else 0)
             while self.closed.get(name, 0) < finished:
                 self.closed[name] = self.closed.get(name, 0) + 1
                 success = name in selector.done and self.closed[name] == finished
