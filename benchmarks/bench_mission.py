@@ -39,9 +39,10 @@ def _replay(scene, commands: list[tuple[float, np.ndarray]]) -> tuple[float, lis
     return time.perf_counter() - start, world.objects_in_box()
 
 
-def _resting(scene, steps: int) -> float:
-    """Wall seconds of ``steps`` bare mj_step calls on the scene at rest."""
+def _resting(scene, seconds: float) -> float:
+    """Wall seconds of bare mj_step calls over ``seconds`` simulated seconds of the scene at rest."""
     world = World(scene)
+    steps = round(seconds / world.model.opt.timestep)
     start = time.perf_counter()
     world.step(steps)
     return time.perf_counter() - start
@@ -73,8 +74,7 @@ def run(quick: bool) -> list[Row]:
     mission = min((r for r, _ in runs), key=lambda r: r.loop_wall_s)
     replays = [_replay(scene, c) for _, c in runs]
     bare = min(t for t, _ in replays)
-    steps = round(mission.sim_time_s / World(scene).model.opt.timestep)
-    resting = min(_resting(scene, steps) for _ in range(repeats))
+    resting = min(_resting(scene, mission.sim_time_s) for _ in range(repeats))
     overhead = mission.loop_wall_s / bare
     seeds = range(5 if quick else 20)
     succeeded = sum(run_mission(jitter(scene, s), demos).success for s in seeds)
