@@ -11,7 +11,6 @@ most-frequent relation run on the same scenarios and the same (noisy) data. Scen
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import io
 import json
 import pathlib
@@ -20,6 +19,7 @@ import time
 
 import tasks
 from tasks.cli import UsageError
+from tasks.commands.infer import add_inference_flags, inference_params
 from ttm.allen import DEFAULT_MARGIN
 from ttm.evaluation import METHODS, Evaluation, Noise, check_noise, evaluate, load_dataset
 from ttm.files import write_atomic
@@ -44,9 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--margin", type=float, default=DEFAULT_MARGIN,
                    help=f"soft Allen margin in seconds (default {DEFAULT_MARGIN})")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    for f in dataclasses.fields(InferenceParams):
-        p.add_argument(f"--{f.name.replace('_', '-')}", type=float, default=None, dest=f.name,
-                       help=f"inference threshold (default {f.default})")
+    add_inference_flags(p)
     p.set_defaults(run=run)
 
 
@@ -120,7 +118,7 @@ def checked_options(args: argparse.Namespace) -> tuple[Noise, dict[str, float]]:
         if out and not pathlib.Path(out).resolve().parent.is_dir():
             raise UsageError(f"{flag} {out}: the folder does not exist")
     noise = Noise.parse(args.noise)
-    params = {f.name: getattr(args, f.name) for f in dataclasses.fields(InferenceParams) if getattr(args, f.name) is not None}
+    params = inference_params(args)
     InferenceParams(**params)  # bad values fail now, not in a worker
     return noise, params
 

@@ -25,14 +25,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--closure", action="store_true", help="list every implied subtask relation, not the reduction")
     p.add_argument("--explain", nargs=2, metavar="ACTION",
                    help='why two actions are related as they are, step by step (e.g. --explain "pour milk" "cut banana")')
-    for f in dataclasses.fields(InferenceParams):
-        p.add_argument(f"--{f.name.replace('_', '-')}", type=float, default=None, dest=f.name,
-                       help=f"inference threshold (default {f.default})")
+    add_inference_flags(p)
     p.set_defaults(run=run)
 
 
+def add_inference_flags(p: argparse.ArgumentParser) -> None:
+    """One ``--NAME`` flag per :class:`~ttm.inference.InferenceParams` field (``--precedence-share`` ...)."""
+    for f in dataclasses.fields(InferenceParams):
+        p.add_argument(f"--{f.name.replace('_', '-')}", type=float, default=None, dest=f.name,
+                       help=f"inference threshold (default {f.default})")
+
+
+def inference_params(args: argparse.Namespace) -> dict[str, float]:
+    """The inference parameters given on the command line (the flags of :func:`add_inference_flags`)."""
+    return {f.name: getattr(args, f.name) for f in dataclasses.fields(InferenceParams) if getattr(args, f.name) is not None}
+
+
 def run(args: argparse.Namespace) -> int:
-    params = {f.name: getattr(args, f.name) for f in dataclasses.fields(InferenceParams) if getattr(args, f.name) is not None}
+    params = inference_params(args)
     if args.explain and (args.format != "text" or args.closure):
         raise UsageError("--explain prints text; --format and --closure apply to the structure")
     model = TemporalTaskModel.load(args.model)
