@@ -412,12 +412,13 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
         if len(self._active) >= self.max_concurrent:
             return None
         # while a child runs, a deferred one waits for it: its success may be what makes the retry work
-        candidates = self._candidates(self._constraints(), exclude=ticked, retry=not self._active)
+        compiled = self._constraints()
+        candidates = self._candidates(compiled, exclude=ticked, retry=not self._active)
+        children = (self.children[compiled.position[n]] for n in candidates)
         if self.max_concurrent > 1:
             free = self.hands - sum(hands_needed(c, self.hands) for c in self._active)
-            by_name = {c.name: c for c in self.children}
-            candidates = [n for n in candidates if hands_needed(by_name[n], self.hands) <= free]
-        return self.children[self._compiled.position[candidates[0]]] if candidates else None
+            children = (c for c in children if hands_needed(c, self.hands) <= free)
+        return next(children, None)
 
     def _finish(self, ticked: set[str]) -> None:
         """Settle the status when no child runs and none can be started in this tick."""
