@@ -58,8 +58,8 @@ def marks(record: Record) -> dict[str, str]:
                 mark = f"deferred: {state['deferred'][name]}; attempt {tries}/{state['retries']}"
             elif tries >= state["retries"]:
                 mark = f"failed {tries}/{state['retries']}: {state['failures'].get(name, '')}"
-            elif [a for a in before.get(name, ()) if a not in done]:
-                mark = "waits for " + ", ".join(a for a in before[name] if a not in done)
+            elif waits := [a for a in before.get(name, ()) if a not in done]:
+                mark = "waits for " + ", ".join(waits)
             else:
                 continue
             out[child_id] = mark
