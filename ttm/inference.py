@@ -34,7 +34,7 @@ from ttm.consistency import ALL, path_consistent
 from ttm.demonstration import split_action
 from ttm.errors import InputError
 from ttm.model import ModelArrays, TemporalTaskModel
-from ttm.structure import FixedRelation, Subtask, TaskStructure
+from ttm.structure import FixedRelation, Subtask, TaskStructure, subtask_kind
 
 B, M, MB = Relation.BEFORE.index, Relation.MEETS.index, Relation.MET_BY.index
 CONCURRENCY_GROUPS: tuple[tuple[Relation, ...], ...] = (
@@ -354,16 +354,14 @@ class _Inference:
         return "\n".join(lines) + "\n"
 
     def _subtask(self, sid: str, name: str, members: set[int], threads: list[list[int]]) -> Subtask:
-        def fixed(i: int, j: int, r: Relation) -> FixedRelation:
-            return FixedRelation(self.names[i], r, self.names[j]) if r.is_basic else FixedRelation(self.names[j], r.inverse, self.names[i])
-
         rels = sorted(
-            (fixed(i, j, r) for (i, j), r in self.fixed.items() if i in members and j in members),
+            (FixedRelation(self.names[i], r, self.names[j]).basic()
+             for (i, j), r in self.fixed.items() if i in members and j in members),
             key=lambda f: (f.source, f.target),
         )
         named = [tuple(self.names[i] for i in t) for t in threads]
         named.sort(key=lambda t: (-len(t), t))
-        kind = {1: "unimanual", 2: "bimanual"}.get(len(named), "multimanual")
+        kind = subtask_kind(len(named))
         return Subtask(sid, name, tuple(sorted(self.names[i] for i in members)), tuple(named), kind, tuple(rels))
 
     def _name(self, m: set[int], members: list[set[int]]) -> str:

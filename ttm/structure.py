@@ -21,8 +21,17 @@ class FixedRelation:
     relation: Relation
     target: str
 
+    def basic(self) -> "FixedRelation":
+        """The same relation stated with a basic relation: ``b after a`` becomes ``a before b``."""
+        return self if self.relation.is_basic else FixedRelation(self.target, self.relation.inverse, self.source)
+
     def to_dict(self) -> dict[str, str]:
         return {"from": self.source, "relation": self.relation.value, "to": self.target}
+
+
+def subtask_kind(n_threads: int) -> str:
+    """``unimanual`` for one thread, ``bimanual`` for two, ``multimanual`` for more (:attr:`Subtask.kind`)."""
+    return {1: "unimanual", 2: "bimanual"}.get(n_threads, "multimanual")
 
 
 @dataclass(frozen=True)

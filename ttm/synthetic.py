@@ -51,7 +51,7 @@ from ttm.allen import DEFAULT_MARGIN, Relation, parse_relation, relate
 from ttm.demonstration import Demonstration, Segment, action_name
 from ttm.errors import InputError
 from ttm.files import read_json, write_atomic
-from ttm.structure import FixedRelation, Subtask, TaskStructure
+from ttm.structure import FixedRelation, Subtask, TaskStructure, subtask_kind
 
 SPEC_FORMAT = "ttm-task-spec/1"
 SPEC_KEYS = frozenset({"format", "name", "hands", "pause", "clearance", "sync", "margin", "subtasks", "precedence"})
@@ -693,12 +693,9 @@ def ground_truth(spec: TaskSpec) -> TaskStructure:
     subtasks = []
     for s in spec.subtasks:
         threads = tuple(_threads(s))
-        rels = tuple(
-            c if c.relation.is_basic else FixedRelation(c.target, c.relation.inverse, c.source)
-            for c in s.constraints
-        )
-        kind = {1: "unimanual", 2: "bimanual"}.get(len(threads), "multimanual")
-        subtasks.append(Subtask(ids[s.name], s.name, tuple(sorted(a.name for a in s.actions)), threads, kind, rels))
+        rels = tuple(c.basic() for c in s.constraints)
+        subtasks.append(Subtask(ids[s.name], s.name, tuple(sorted(a.name for a in s.actions)), threads,
+                                subtask_kind(len(threads)), rels))
     reduction = nx.transitive_reduction(_precedence_graph(spec))
     return TaskStructure(tuple(subtasks), tuple(sorted((ids[a], ids[b]) for a, b in reduction.edges)))
 
