@@ -402,7 +402,7 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
             if changed:  # the message depends on the records only
                 self.feedback_message = self._running_message()
         else:
-            self._finish(ticked)
+            self._finish()
         if changed:
             self._publish()
         yield self
@@ -420,7 +420,7 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
             children = (c for c in children if hands_needed(c, self.hands) <= free)
         return next(children, None)
 
-    def _finish(self, ticked: set[str]) -> None:
+    def _finish(self) -> None:
         """Settle the status when no child runs and none can be started in this tick."""
         compiled = self._compiled or self._constraints()
         if all(n in self._done_set for n in compiled.names):
