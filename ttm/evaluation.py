@@ -34,6 +34,7 @@ import math
 import multiprocessing
 import os
 import pathlib
+from collections import Counter
 from dataclasses import dataclass, field, fields, replace
 from typing import Any, Callable, Sequence
 
@@ -142,10 +143,7 @@ def constraint(a: str, relation: Relation, b: str) -> Constraint:
 def constraints(structure: TaskStructure) -> frozenset[Constraint]:
     """Fixed intra-subtask relations plus ``before`` between the unshared actions of ordered subtasks."""
     out = {constraint(r.source, r.relation, r.target) for s in structure.subtasks for r in s.relations}
-    count: dict[str, int] = {}
-    for s in structure.subtasks:
-        for a in s.actions:
-            count[a] = count.get(a, 0) + 1
+    count = Counter(a for s in structure.subtasks for a in s.actions)
     by_id = {s.id: s for s in structure.subtasks}
     for x, y in structure.precedence_graph(closure=True).edges:
         for a in by_id[x].actions:
@@ -340,7 +338,7 @@ def apply_noise(dataset: Dataset, noise: Noise, seed: int = 0) -> tuple[Demonstr
     if n_err:
         for k in rng.choice(len(demos), n_err, replace=False):
             demos[k] = erroneous(dataset.spec, rng, demos[k].name)
-    vocabulary = sorted({s.action for d in demos for s in _all(d)})
+    vocabulary = sorted({a for d in demos for a in d.actions})
     return tuple(_corrupt(d, noise, rng, vocabulary) for d in demos)
 
 
