@@ -5,10 +5,9 @@ from __future__ import annotations
 import random
 import time
 
-
 from benchmarks import Row
 from ttm.allen import relate_recursive, relation_matrix
-from ttm.demonstration import Demonstration, Segment
+from ttm.demonstration import Demonstration, Segment, split_action
 from ttm.inference import infer
 from ttm.model import TemporalTaskModel
 
@@ -20,8 +19,7 @@ def _demo(rng: random.Random, name: str, n_segments: int, actions: list[str]) ->
         for _ in range(n_segments // 2):
             t += rng.choice([0.0, rng.uniform(0, 0.5)])
             d = rng.uniform(0.2, 2.0)
-            verb, _, obj = rng.choice(actions).partition(" ")
-            segs.append(Segment(t, t + d, verb, obj or None))
+            segs.append(Segment(t, t + d, *split_action(rng.choice(actions))))
             t += d
         tracks[hand] = tuple(segs)
     return Demonstration(name, tracks)
