@@ -62,7 +62,8 @@ def kind(behaviour: py_trees.behaviour.Behaviour) -> str:
     return "behaviour"
 
 
-def _node(b: py_trees.behaviour.Behaviour) -> dict[str, typing.Any]:
+def _node(b: py_trees.behaviour.Behaviour, ids: dict[int, str]) -> dict[str, typing.Any]:
+    """The snapshot record of ``b``; ``ids`` maps ``id(behaviour)`` to its uuid string, for ``b`` and its children."""
     k = kind(b)
     data: dict[str, typing.Any] = {
         "Type": py_trees.utilities.get_fully_qualified_name(b),
@@ -85,7 +86,7 @@ def _node(b: py_trees.behaviour.Behaviour) -> dict[str, typing.Any]:
             "precedence": [list(e) for e in b.precedence()],
         }
     node: dict[str, typing.Any] = {
-        "id": str(b.id),
+        "id": ids[id(b)],
         "name": b.name,
         "status": b.status.value,
         "message": b.feedback_message,
@@ -93,7 +94,7 @@ def _node(b: py_trees.behaviour.Behaviour) -> dict[str, typing.Any]:
         "data": data,
     }
     if b.children:
-        node["children"] = [str(c.id) for c in b.children]
+        node["children"] = [ids[id(c)] for c in b.children]
     return node
 
 
@@ -111,9 +112,15 @@ def snapshot(
         tick: the tick number.
         previous: the previous tick's snapshot, to set ``changed``.
     """
-    behaviours = {str(b.id): _node(b) for b in root.iterate()}
+    tree = list(root.iterate())
+    ids = {id(b): str(b.id) for b in tree}  # a uuid is formatted anew by every str(): once per behaviour
+    behaviours = {ids[id(b)]: _node(b, ids) for b in tree}
     tip = root.tip()
-    visited_path = list(dict.fromkeys(str(b.id) for b in visited))
+
+    def uid(b: py_trees.behaviour.Behaviour) -> str:
+        return ids.get(id(b)) or str(b.id)
+
+    visited_path = list(dict.fromkeys(map(uid, visited)))
     changed = previous is None or visited_path != previous["visited_path"] or any(
         previous["behaviours"].get(i, {}).get("status") != n["status"] for i, n in behaviours.items()
     )
@@ -121,8 +128,8 @@ def snapshot(
         "tick": tick,
         "timestamp": time.time(),
         "changed": changed,
-        "root": str(root.id),
-        "tip": str(tip.id) if tip is not None else None,
+        "root": ids[id(root)],
+        "tip": uid(tip) if tip is not None else None,
         "visited_path": visited_path,
         "behaviours": behaviours,
     }
