@@ -26,6 +26,7 @@ Usage with a py_trees tree::
 
 from __future__ import annotations
 
+import functools
 import io
 import json
 import os
@@ -51,14 +52,21 @@ COLOURS = {
 
 def kind(behaviour: py_trees.behaviour.Behaviour) -> str:
     """selector, sequence, parallel, decorator or behaviour: what py_trees' displays draw it as."""
-    if isinstance(behaviour, py_trees.composites.Selector):
-        return "selector"
-    if isinstance(behaviour, py_trees.composites.Sequence):
-        return "sequence"
-    if isinstance(behaviour, py_trees.composites.Parallel):
-        return "parallel"
-    if isinstance(behaviour, py_trees.decorators.Decorator):
-        return "decorator"
+    return _kind_of(type(behaviour))
+
+
+@functools.cache
+def _kind_of(cls: type) -> str:
+    """:func:`kind` per class: py_trees' behaviours are ABCs, whose isinstance checks a tick log would pay
+    for every node of every tick."""
+    for base, name in (
+        (py_trees.composites.Selector, "selector"),
+        (py_trees.composites.Sequence, "sequence"),
+        (py_trees.composites.Parallel, "parallel"),
+        (py_trees.decorators.Decorator, "decorator"),
+    ):
+        if issubclass(cls, base):
+            return name
     return "behaviour"
 
 
@@ -75,7 +83,7 @@ def _node(b: py_trees.behaviour.Behaviour, ids: dict[int, str]) -> dict[str, typ
     if k == "parallel":
         data["Policy"] = type(b.policy).__name__
         data["Synchronise"] = bool(b.policy.synchronise)
-    if isinstance(b, AdmissibleSubtaskSelector):
+    if k == "selector" and isinstance(b, AdmissibleSubtaskSelector):
         data["Subtasks"] = {
             "done": list(b.done),
             "deferred": b.deferred,
