@@ -201,9 +201,10 @@ class TemporalTaskModel:
     @staticmethod
     def _weight_units(demo: Demonstration, weight: float | None) -> int:
         w = demo.weight if weight is None else weight
-        if isinstance(w, bool) or not isinstance(w, (int, float)) or not math.isfinite(w) or w < 0:
-            raise ModelError(f"demonstration {demo.name!r}: weight must be a finite number >= 0, got {w!r}")
-        return int(round(w / WEIGHT_QUANTUM))
+        try:
+            return _units(w)
+        except ValueError:
+            raise ModelError(f"demonstration {demo.name!r}: weight must be a finite number >= 0, got {w!r}") from None
 
     def _count_pairs(self, ids, starts, ends, units, offsets, sizes, demos: range) -> None:
         pairs = [_upper_pairs(int(sizes[k])) for k in demos]
