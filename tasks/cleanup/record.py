@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-import contextlib
+import io
 import os
 import pathlib
 
 from ttm.errors import InputError
+from ttm.files import write_atomic
 
 #: Frames per second of the recording, in simulated time.
 FPS = 10.0
@@ -73,15 +74,15 @@ class Recorder:
         if self.kind == "mp4":
             import imageio.v3 as iio
 
-            with _replacing(self.target) as tmp:
-                iio.imwrite(tmp, self.frames, fps=self.fps * self.speed)
+            write_atomic(self.target, iio.imwrite("<bytes>", self.frames, extension=".mp4", fps=self.fps * self.speed))
             return self.target
         from PIL import Image
 
         images = [Image.fromarray(f) for f in self.frames]
         if self.kind == "gif":
-            with _replacing(self.target) as tmp:
-                images[0].save(tmp, save_all=True, append_images=images[1:], duration=round(1000 / (self.fps * self.speed)), loop=0, optimize=True)
+            gif = io.BytesIO()
+            images[0].save(gif, format="GIF", save_all=True, append_images=images[1:], duration=round(1000 / (self.fps * self.speed)), loop=0, optimize=True)
+            write_atomic(self.target, gif.getvalue())
             return self.target
         self.target.mkdir(parents=True, exist_ok=True)
         for old in self.target.glob("frame_*.png"):  # frames of an earlier, longer run would mix in
@@ -89,18 +90,6 @@ class Recorder:
         for i, image in enumerate(images):
             image.save(self.target / f"frame_{i:05d}.png")
         return self.target
-
-
-@contextlib.contextmanager
-def _replacing(target: pathlib.Path):
-    """A temporary path beside ``target`` (same suffix, so writers pick the format) that replaces it
-    when the block succeeds, and is removed when it fails."""
-    tmp = target.with_name(f".{target.stem}.tmp{target.suffix}")
-    try:
-        yield tmp
-        os.replace(tmp, target)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def frame_strip(frames, times: list[float], at: list[tuple[float, str]], path: str | os.PathLike) -> pathlib.Path:
