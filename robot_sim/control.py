@@ -81,7 +81,11 @@ class ArmController:
 
     def commanded_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Grip-site position and rotation of the commanded posture."""
-        ik.forward(self.model, self.scratch, self.arm, self.q)
+        return self.pose_of(self.q)
+
+    def pose_of(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Grip-site position and rotation of the arm at joint angles ``q`` (computed on the scratch data)."""
+        ik.forward(self.model, self.scratch, self.arm, q)
         return self.scratch.site_xpos[self.arm.site].copy(), self.scratch.site_xmat[self.arm.site].reshape(3, 3).copy()
 
     def move_to(self, pos: np.ndarray, rot: np.ndarray, speed: float = SPEED) -> float:

@@ -355,8 +355,7 @@ class Drop(Skill):
         self.robot.dropped.append(self.object)
         self.robot.piles[self.spot] = self.robot.piles.get(self.spot, 0.0) + self.grip.height
         arm = self.robot.arms[self.hand]
-        ik.forward(self.robot.model, arm.scratch, arm.arm, arm.arm.rest)
-        arm.move_to(arm.scratch.site_xpos[arm.arm.site].copy(), arm.scratch.site_xmat[arm.arm.site].reshape(3, 3).copy())
+        arm.move_to(*arm.pose_of(arm.arm.rest))
         self._succeed()
 
 
