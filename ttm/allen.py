@@ -186,13 +186,20 @@ def _relation_codes(ss, ee, es, se, mn) -> np.ndarray:
     return _code_table()[code]
 
 
+_CODES_NONE = len(RELATIONS)
+"""Stands for "not exactly one relation" when searching for the first unique code."""
+
+
 @functools.lru_cache(maxsize=64)
-def _margin_ladder(margin: float) -> np.ndarray:
-    """Every margin the recursion may try after the first: ``max(margin - k * 1 ms, 0)``, k = 1.. until 0."""
+def _margin_ladder(margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """Every margin the recursion may try after the first, ``max(margin - k * 1 ms, 0)`` for k = 1.. until
+    0 (descending), and its negation (ascending, for searchsorted)."""
     steps = math.ceil(margin / MARGIN_STEP) + 1
     ladder = np.maximum(margin - np.arange(1, steps + 1) * MARGIN_STEP, 0.0)
+    rising = -ladder
     ladder.setflags(write=False)
-    return ladder
+    rising.setflags(write=False)
+    return ladder, rising
 
 
 def relate_arrays(
@@ -208,13 +215,20 @@ def relate_arrays(
     result = _relation_codes(ss, ee, es, se, np.minimum(size, margin))
     ambiguous = np.flatnonzero(result < 0)
     if ambiguous.size:
-        ladder = _margin_ladder(float(margin))
-        for start in range(0, ambiguous.size, 2048):  # bounds the (pairs x ladder) arrays
-            chunk = ambiguous[start:start + 2048]
-            mn = np.minimum(size[chunk, None], ladder[None, :])
-            codes = _relation_codes(ss[chunk, None], ee[chunk, None], es[chunk, None], se[chunk, None], mn)
-            first = np.argmax(codes >= 0, axis=1)  # the ladder ends at 0, where exactly one holds
-            result[chunk] = codes[np.arange(chunk.size), first]
+        # Along the ladder m_n only decreases, and a difference d changes its sign code exactly at the
+        # first step where m_n < |d|. So the codes are constant between those steps: trying the (at most
+        # four) steps where one of the pair's differences crosses finds the ladder's first unique code.
+        ladder, rising = _margin_ladder(float(margin))
+        a = ambiguous
+        diffs = np.abs(np.stack([ss[a], ee[a], es[a], se[a]], axis=1))
+        steps = np.minimum(np.searchsorted(rising, -diffs, side="right"), ladder.size - 1)  # first m < |d|
+        mn = np.minimum(size[a, None], ladder[steps])
+        codes = _relation_codes(ss[a, None], ee[a, None], es[a, None], se[a, None], mn)
+        codes = np.where(codes >= 0, codes, _CODES_NONE)
+        order = np.argsort(steps, axis=1, kind="stable")
+        ordered = np.take_along_axis(codes, order, axis=1)
+        first = np.argmax(ordered < _CODES_NONE, axis=1)  # after the last crossing the crisp code holds
+        result[a] = ordered[np.arange(a.size), first]
     return result
 
 

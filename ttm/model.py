@@ -177,10 +177,11 @@ class TemporalTaskModel:
         n = len(self._names)
         offsets = np.concatenate([[0], np.cumsum(sizes)])
         # Chunks bound the memory of the pairwise arrays (about 2 million pairs at a time).
+        pairs_so_far = np.cumsum(sizes * (sizes - 1) // 2)
         chunk_start = 0
-        pairs_per_demo = sizes * (sizes - 1) // 2
         while chunk_start < len(demos):
-            stop = chunk_start + max(1, int(np.searchsorted(np.cumsum(pairs_per_demo[chunk_start:]), 2_000_000)))
+            done = pairs_so_far[chunk_start - 1] if chunk_start else 0
+            stop = max(chunk_start + 1, int(np.searchsorted(pairs_so_far, done + 2_000_000)))
             self._count_pairs(ids, starts, ends, units, offsets, sizes, range(chunk_start, min(stop, len(demos))))
             chunk_start = stop
         demo_of = np.repeat(np.arange(len(demos)), sizes)
