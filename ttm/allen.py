@@ -6,8 +6,8 @@ meaning ``|difference| <= m_n``) and resolves ambiguity by retrying with the mar
 exactly one relation holds; at margin 0 the crisp relations hold and are mutually exclusive.
 
 :func:`relate_recursive` is that definition, literally. :func:`relate` and :func:`relation_matrix` give the
-same answer for every input, vectorised: every pair is evaluated at the full margin at once, and only the
-ambiguous pairs walk down the margin ladder, all ladder steps at once.
+same answer for every input, vectorised: every pair is evaluated at the full margin at once, and an
+ambiguous pair is evaluated again only at the ladder steps where its relation can change.
 """
 
 from __future__ import annotations
