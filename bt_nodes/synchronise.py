@@ -60,9 +60,8 @@ class Condition:
 
 def conditions(relation: FixedRelation) -> list[Condition]:
     """The run-time conditions of one fixed relation (see the module table)."""
-    x, r, y = relation.source, relation.relation, relation.target
-    if not r.is_basic:
-        x, r, y = y, r.inverse, x
+    basic = relation.basic()
+    x, r, y = basic.source, basic.relation, basic.target
     start_with = [Condition(x, Rule.START_WITH, y), Condition(y, Rule.START_WITH, x)]
     end_with = [Condition(x, Rule.END_WITH, y), Condition(y, Rule.END_WITH, x)]
     return {
