@@ -49,18 +49,14 @@ def _resting(scene, seconds: float) -> float:
 
 
 def _pictures(scene, demos) -> list[str]:
-    from tasks.cleanup.record import Recorder, frame_strip
+    from tasks.cleanup.record import Recorder, frame_strip, strip_moments
+    from tasks.report.timeline import Timeline
 
-    recorder = Recorder(DOCS / "cleanup.gif", fps=5, speed=3, width=320, height=240)
-    result = run_mission(scene, demos, on_tick=recorder)
+    timeline = Timeline()
+    recorder = Recorder(DOCS / "cleanup.gif", fps=5, speed=3, width=320, height=240, timeline=timeline)
+    run_mission(scene, demos, on_tick=recorder, on_record=timeline.add)
     recorder.write()
-    start = recorder.times[0]
-    moments = [(start, "cereal bars hidden")]
-    for e in result.events:
-        if e.status == "success" and e.action.startswith("lift"):
-            moments.append((e.sim_time, e.action))
-    moments.append((recorder.times[-1], "all in the box"))
-    strip = frame_strip(recorder.frames, recorder.times, moments, DOCS / "cleanup_strip.png")
+    strip = frame_strip(recorder, strip_moments(timeline), DOCS / "cleanup_strip.png")
     return [str(p.relative_to(DOCS.parent)) for p in (strip, DOCS / "cleanup.gif")]
 
 

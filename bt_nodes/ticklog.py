@@ -11,7 +11,8 @@ Each line is one record in py_trees_js' snapshot shape, plus the tick number::
                                       "Feedback": "...", "Memory": true}}}}
 
 Ids are the behaviours' uuids as strings; ``message`` (also ``data.Feedback``, where py_trees_js shows
-it) is the feedback message; ``visited_path`` lists the behaviours ticked in that tick; ``Kind`` is one
+it) is the feedback message; ``visited_path`` lists the behaviours ticked in that tick; a visitor given a
+``clock`` adds ``sim_time`` (the clock's reading when the tick ended, e.g. simulated seconds); ``Kind`` is one
 of selector, sequence, parallel, decorator, behaviour. An :class:`~bt_nodes.AdmissibleSubtaskSelector`
 adds ``data.Subtasks``: its records (done, deferred, attempts, failures, running), ``retries`` and
 ``precedence``, the precedence between its children as ``[before, after]`` name pairs.
@@ -151,16 +152,25 @@ class TickLogVisitor(py_trees.visitors.VisitorBase):
     loses at most the tick in progress.
 
     Args:
-        target: a path (created or truncated) or an open text stream.
+        target: a path (created or truncated), an open text stream, or None to write nothing.
+        clock: read at the end of every tick for the record's ``sim_time`` (e.g. the simulation's time).
+        on_record: called with every record as it is written (a live view of the run).
     """
 
-    def __init__(self, target: str | os.PathLike | typing.TextIO):
+    def __init__(
+        self,
+        target: str | os.PathLike | typing.TextIO | None,
+        clock: typing.Callable[[], float] | None = None,
+        on_record: typing.Callable[[dict[str, typing.Any]], None] | None = None,
+    ):
         super().__init__(full=False)
+        self._stream: typing.TextIO | None
         if isinstance(target, (str, os.PathLike)):
-            self._stream: typing.TextIO = open(target, "w", encoding="utf-8")
+            self._stream = open(target, "w", encoding="utf-8")
             self._owned = True
         else:
             self._stream, self._owned = target, False
+        self.clock, self.on_record = clock, on_record
         self.tick = 0
         self._visited: list[py_trees.behaviour.Behaviour] = []
         self._previous: dict[str, typing.Any] | None = None
@@ -178,14 +188,19 @@ class TickLogVisitor(py_trees.visitors.VisitorBase):
         if not self._visited:
             return
         record = snapshot(self._visited[-1], self._visited, self.tick, self._previous)
-        self._stream.write(json.dumps(record, separators=(",", ":")) + "\n")
-        self._stream.flush()
+        if self.clock is not None:
+            record["sim_time"] = round(float(self.clock()), 6)
+        if self._stream is not None:
+            self._stream.write(json.dumps(record, separators=(",", ":")) + "\n")
+            self._stream.flush()
+        if self.on_record is not None:
+            self.on_record(record)
         self._previous = record
         self.tick += 1
 
     def close(self) -> None:
         """Close the file (a stream passed in is left open)."""
-        if self._owned:
+        if self._owned and self._stream is not None:
             self._stream.close()
 
     def __enter__(self) -> "TickLogVisitor":
@@ -229,6 +244,8 @@ def _check_record(record: typing.Any, where: str) -> dict[str, typing.Any]:
     for key, types in (("tick", int), ("root", str), ("behaviours", dict), ("visited_path", list)):
         if not isinstance(record.get(key), types) or isinstance(record.get(key), bool):
             raise InputError(f"{where}: missing or invalid {key!r} (not a tick log record)")
+    if "sim_time" in record and (not isinstance(record["sim_time"], (int, float)) or isinstance(record["sim_time"], bool)):
+        raise InputError(f"{where}: 'sim_time' must be a number")
     if not isinstance(record.get("tip"), (str, type(None))):
         raise InputError(f"{where}: 'tip' must be a behaviour id or null")
     behaviours = record["behaviours"]

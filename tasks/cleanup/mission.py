@@ -163,9 +163,11 @@ def run_mission(
     demonstrations: typing.Sequence[Demonstration],
     *,
     robot: Robot | None = None,
-    tree_log: str | None = None,
+    tree_log: str | typing.TextIO | None = None,
     on_tick: typing.Callable[[Robot], None] | None = None,
     on_tree_change: typing.Callable[[py_trees.behaviour.Behaviour], None] | None = None,
+    on_record: typing.Callable[[dict[str, typing.Any]], None] | None = None,
+    on_plan: typing.Callable[[TaskStructure], None] | None = None,
     max_sim_time: float = MAX_SIM_TIME,
 ) -> MissionResult:
     """Learn, infer, build the behaviour tree and tick it until it ends or ``max_sim_time`` passes.
@@ -174,7 +176,10 @@ def run_mission(
         scene: the scene (already jittered if wanted).
         demonstrations: the demonstrations to learn from (weights as given in them).
         robot: a robot already built on a world of ``scene`` (default: a new one).
-        tree_log: a path for the JSON-lines tick log.
+        tree_log: a path (or text stream) for the JSON-lines tick log; its records carry ``sim_time``,
+            simulated seconds since the start of the mission.
+        on_record: called with every tick log record as the tree runs (a report, captions).
+        on_plan: called with the inferred structure before the robot starts.
         on_tick: called after every tick (recording, a viewer, a test's ground-truth monitor).
         on_tree_change: called with the root whenever some node's status changed.
         max_sim_time: simulated seconds before the mission is given up.
@@ -184,14 +189,16 @@ def run_mission(
     """
     wall = time.perf_counter()
     structure = learn(demonstrations)
+    if on_plan:
+        on_plan(structure)
     robot = robot or Robot(World(scene))
     events: list[SkillEvent] = []
     root = build_tree(structure, skill_library(robot, events), name="clean up")
     tree = py_trees.trees.BehaviourTree(root)
-    log = TickLogVisitor(tree_log) if tree_log else None
+    start, signature, ticks = robot.time, None, 0
+    log = TickLogVisitor(tree_log, clock=lambda: robot.time - start, on_record=on_record) if tree_log or on_record else None
     if log:
         tree.add_visitor(log)
-    start, signature, ticks = robot.time, None, 0
     tracker = _AttemptTracker(structure, start)
     loop = time.perf_counter()
     try:

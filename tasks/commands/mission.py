@@ -1,10 +1,11 @@
 """``ttm mission cleanup [--scene FILE] [--demos PATH...] [--seed N] [--record out.mp4|out.gif|DIR]
-[--tree-log run.jsonl] [--viewer] [--json]``: run the clean-up mission on the simulated robot.
+[--camera both|overview|head] [--report run.html] [--tree-log run.jsonl] [--viewer [--viewer-exit]]
+[--json | --quiet]``: run the clean-up mission on the simulated robot.
 
 Learns the temporal task model from the demonstrations (default: the 9 synthetic and the human one, which
-weighs 9), infers the constraints, builds the behaviour tree and runs it on the MuJoCo robot, headless.
-Prints the tree whenever it changes and a summary (or, with ``--json``, one JSON document). Exit code 0
-when the mission succeeded, 1 when it failed, 2 for bad input.
+weighs 9), infers the constraints, prints the plan, builds the behaviour tree and runs it on the MuJoCo
+robot, headless. Prints the tree whenever it changes and a summary (``--quiet``: the summary only;
+``--json``: one JSON document). Exit code 0 when the mission succeeded, 1 when it failed, 2 for bad input.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import os
 import sys
 import time
 
+from tasks.cleanup.record import CAMERAS, GL_FIX
 from tasks.cli import UsageError
 
 MISSIONS = ("cleanup",)
@@ -27,43 +29,86 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--scene", metavar="FILE", help="scene JSON (default: the paper's clean-up scene)")
     p.add_argument("--demos", nargs="+", metavar="PATH", help="demonstration files or folders (default: the clean-up demonstrations)")
     p.add_argument("--seed", type=int, help="jitter the object poses by up to 1 cm with this seed")
-    p.add_argument("--record", metavar="OUT", help="render the run headless: out.gif, out.mp4 or a folder of PNG frames")
-    p.add_argument("--tree-log", metavar="run.jsonl", help="write the behaviour tree's tick log (JSON lines)")
-    p.add_argument("--viewer", action="store_true", help="watch in MuJoCo's passive viewer (needs a display)")
-    p.add_argument("--json", action="store_true", help="print one JSON document instead of trees and a summary")
+    p.add_argument("--record", metavar="OUT", help="film the run headless: out.gif, out.mp4 or a folder of PNG frames "
+                   "(a folder is filled beside it and swapped in at the end)")
+    p.add_argument("--camera", choices=CAMERAS, default="both",
+                   help="what --record films: the overview with the head camera inset (both, the default), or one camera")
+    p.add_argument("--report", metavar="run.html", help="write a self-contained HTML page to debug the run in a browser: "
+                   "attempts per arm, the tree at any tick, both cameras, the learned structure")
+    p.add_argument("--tree-log", metavar="run.jsonl", help="write the behaviour tree's tick log (JSON lines; "
+                   "replay it with 'ttm tree show' or 'ttm report')")
+    p.add_argument("--viewer", action="store_true", help="watch in MuJoCo's passive viewer at real time (needs a display; "
+                   "the window stays open after the end until you close it)")
+    p.add_argument("--viewer-exit", action="store_true", help="with --viewer: close the window as soon as the mission ends")
+    out = p.add_mutually_exclusive_group()
+    out.add_argument("--json", action="store_true", help="print one JSON document instead of the plan, trees and summary")
+    out.add_argument("--quiet", action="store_true", help="print only the summary")
     p.set_defaults(run=run)
 
 
-def _viewer(robot):
-    """A tick callback that shows the run in MuJoCo's passive viewer at real time."""
-    import mujoco.viewer
+class _Viewer:
+    """MuJoCo's passive viewer on the overview camera, paced at real time, with the running subtask and the
+    selector's last event as a text overlay (call it after every tick)."""
 
-    viewer = mujoco.viewer.launch_passive(robot.model, robot.data)
-    wall0, sim0 = time.perf_counter(), robot.time
+    def __init__(self, robot, timeline):
+        import mujoco
+        import mujoco.viewer
 
-    def sync(r) -> None:
-        viewer.sync()
-        ahead = (r.time - sim0) - (time.perf_counter() - wall0)
+        self.timeline, self.mujoco = timeline, mujoco
+        try:
+            self.handle = mujoco.viewer.launch_passive(robot.model, robot.data, show_left_ui=False, show_right_ui=False)
+        except Exception as e:  # noqa: BLE001 -- GLFW reports a display it cannot open in several ways
+            why = str(e).splitlines()[0][:160] if str(e) else type(e).__name__
+            raise UsageError(f"--viewer: cannot open a window on DISPLAY={os.environ.get('DISPLAY', '')} ({why}); "
+                             "run it under a virtual display: xvfb-run -a ttm mission cleanup --viewer, "
+                             "or film headless with --record") from None
+        with self.handle.lock():
+            self.handle.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
+            self.handle.cam.fixedcamid = mujoco.mj_name2id(robot.model, mujoco.mjtObj.mjOBJ_CAMERA, "overview")
+        self.wall0, self.sim0 = time.perf_counter(), robot.time
+
+    def __call__(self, robot) -> None:
+        if self.timeline.events:
+            now, latest = self.timeline.caption(robot.time - self.sim0)
+            self.handle.set_texts((self.mujoco.mjtFontScale.mjFONTSCALE_150, self.mujoco.mjtGridPos.mjGRID_TOPLEFT, now.strip(), latest))
+        self.handle.sync()
+        ahead = (robot.time - self.sim0) - (time.perf_counter() - self.wall0)
         if ahead > 0:
             time.sleep(ahead)
 
-    return viewer, sync
+    def wait(self) -> None:
+        """Keep the window open until the user closes it."""
+        while self.handle.is_running():
+            time.sleep(0.05)
+
+    def close(self, timeout: float = 5.0) -> None:
+        """Close the viewer and wait for its window to go: exiting while GLFW still tears it down
+        crashes the process (MuJoCo issue #790; seen here under Xvfb, where a short grace after the viewer
+        stops running avoids it)."""
+        self.handle.close()
+        deadline = time.perf_counter() + timeout
+        while self.handle.is_running() and time.perf_counter() < deadline:
+            time.sleep(0.01)
+        time.sleep(0.2)
 
 
-def _close(viewer, timeout: float = 5.0) -> None:
-    """Close the viewer and wait for its window to go: exiting while GLFW still tears it down
-    crashes the process (MuJoCo issue #790; seen here under Xvfb, where a short grace after the viewer
-    stops running avoids it)."""
-    viewer.close()
-    deadline = time.perf_counter() + timeout
-    while viewer.is_running() and time.perf_counter() < deadline:
-        time.sleep(0.01)
-    time.sleep(0.2)
+def plan(structure) -> str:
+    """The plan the mission is about to run: subtasks in the order they are tried, their actions, the order between them."""
+    lines = [f"plan: {len(structure.subtasks)} subtasks, tried in this order where the constraints allow"]
+    for s in structure.subtasks:
+        threads = " | ".join(" -> ".join(t) for t in s.threads)
+        lines.append(f"  {s.id} {s.name} ({s.kind}): {threads}")
+    order = [f"{a} before {b}" for a, b in structure.precedence_graph(names=True).edges]
+    lines.append(f"order: {', '.join(order) if order else 'none: any order'}")
+    return "\n".join(lines)
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.viewer_exit and not args.viewer:
+        raise UsageError("--viewer-exit needs --viewer")
     if args.viewer and not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
-        raise UsageError("--viewer needs a display and none is set (DISPLAY); use --record to render headless")
+        raise UsageError("--viewer needs a display and none is set (DISPLAY); run it under xvfb-run -a, "
+                         "or use --record to film headless")
     if not args.viewer:
         os.environ.setdefault("MUJOCO_GL", "egl")  # read when mujoco is first imported, just below
 
@@ -75,13 +120,22 @@ def run(args: argparse.Namespace) -> int:
     from tasks.cleanup import DEMONSTRATIONS, SCENE
     from tasks.cleanup.mission import jitter, run_mission
     from tasks.cleanup.record import Recorder
+    from tasks.report.page import Report, ReportFrames, structure_dict
+    from tasks.report.timeline import Timeline
     from ttm.demonstration import load_demonstrations
     from ttm.errors import InputError
+    from ttm.files import write_atomic
 
+    if args.report and not args.report.lower().endswith((".html", ".htm")):
+        raise UsageError(f"--report {args.report}: give an .html file")
+    if args.report and not os.path.isdir(os.path.dirname(os.path.abspath(args.report))):
+        raise UsageError(f"--report {args.report}: the folder {os.path.dirname(args.report)} does not exist")
     demos = [d for path in (args.demos or [DEMONSTRATIONS]) for d in load_demonstrations(path)]
     if not demos:
         raise UsageError(f"--demos {' '.join(args.demos)}: no demonstrations found")
-    recorder = Recorder(args.record) if args.record else None
+    timeline = Timeline()
+    report = Report() if args.report else None
+    recorder = Recorder(args.record, camera=args.camera, timeline=timeline) if args.record else None
     try:
         scene = jitter(load_scene(args.scene or SCENE), args.seed)
         robot = Robot(World(scene))  # building the world checks the object names against the robot's
@@ -91,36 +145,61 @@ def run(args: argparse.Namespace) -> int:
     if absent:  # the robot will simply not see them; most likely demonstrations of another scene
         print(f"ttm mission: warning: the demonstrations handle objects the scene does not have: {', '.join(absent)}",
               file=sys.stderr)
-    callbacks = [recorder] if recorder else []
-    viewer = None
-    if args.viewer:
-        viewer, sync = _viewer(robot)
-        callbacks.append(sync)
+    frames = ReportFrames() if report else None
+    callbacks = [c for c in (recorder, frames) if c is not None]
+    for c in callbacks:  # OpenGL starts now: a backend that cannot is one line before the run, not a traceback after it
+        c.open(robot)
+    viewer = _Viewer(robot, timeline) if args.viewer else None
+    if viewer:
+        callbacks.append(viewer)
 
     def on_tick(r) -> None:
         for c in callbacks:
             c(r)
 
+    def on_record(record) -> None:
+        timeline.add(record)
+        if report:
+            report.add(record)
+
     def on_tree_change(root) -> None:
         print(f"--- t = {robot.time:.2f} s ---\n{text(root)}", flush=True)
 
+    verbose = not (args.json or args.quiet)
     try:
         result = run_mission(scene, demos, robot=robot, tree_log=args.tree_log, on_tick=on_tick if callbacks else None,
-                             on_tree_change=None if args.json else on_tree_change)
+                             on_record=on_record, on_tree_change=on_tree_change if verbose else None,
+                             on_plan=(lambda s: print(plan(s), flush=True)) if verbose else None)
     except TreeBuildError as e:
         raise InputError(f"{', '.join(map(str, args.demos or [DEMONSTRATIONS]))}: {e}") from None
+    except BaseException:
+        if recorder:
+            recorder.abort()
+        raise
     finally:
-        if viewer is not None:
-            _close(viewer)
+        if viewer is not None and (args.viewer_exit or sys.exc_info()[0] is not None):
+            viewer.close()
+        if frames:
+            frames.close()
     written = recorder.write() if recorder else None
+    if report:
+        summary = {k: v for k, v in result.to_dict().items() if k != "attempts"} | {"ticks": result.ticks}
+        write_atomic(args.report, report.html(summary, structure_dict(result.structure), frames.frames if frames else [],
+                                              title=f"ttm mission cleanup: {'SUCCEEDED' if result.success else 'FAILED'}"))
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
     else:
         print(_summary(result))
         if written:
-            print(f"recorded {len(recorder.frames)} frames to {written}")
+            print(f"recorded {recorder.count} frames to {written}")
         if args.tree_log:
             print(f"tick log: {args.tree_log} ({result.ticks} ticks)")
+        if args.report:
+            print(f"report: {args.report} (open it in a browser)")
+    if viewer is not None and not args.viewer_exit:
+        print("the viewer stays open: close its window to exit", file=sys.stderr, flush=True)
+        viewer.wait()
+        viewer.close()
     return 0 if result.success else 1
 
 

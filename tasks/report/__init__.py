@@ -1,0 +1,1 @@
+"""Debugging views of a mission run: the selector's timeline and the report page."""
