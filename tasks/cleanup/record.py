@@ -17,6 +17,7 @@ import pathlib
 import shutil
 import tempfile
 import typing
+import warnings
 
 import numpy as np
 
@@ -49,15 +50,26 @@ def open_renderers(model, cameras: typing.Sequence[tuple[str, int, int]], flag: 
         InputError: in one line with the fix when the OpenGL backend (``MUJOCO_GL``) cannot start.
     """
     backend = os.environ.get("MUJOCO_GL", "egl")
-    try:
-        from robot_sim.render import FrameRenderer
+    with warnings.catch_warnings(record=True) as said:  # GLFW's complaints, folded into the one line below
+        warnings.simplefilter("always")
+        try:
+            from robot_sim.render import FrameRenderer
 
-        return {name: FrameRenderer(model, name, w, h) for name, w, h in cameras}
-    except KeyError:
-        raise
-    except Exception as e:  # noqa: BLE001 -- OpenGL start-up fails with many types (RuntimeError, FatalError, NullFunctionError, ImportError)
-        why = str(e).splitlines()[0][:160] if str(e) else type(e).__name__
-        raise InputError(f"{flag}: cannot start OpenGL with MUJOCO_GL={backend} ({why}); {GL_FIX}") from None
+            return {name: FrameRenderer(model, name, w, h) for name, w, h in cameras}
+        except KeyError:
+            raise
+        except Exception as e:  # noqa: BLE001 -- OpenGL start-up fails with many types (RuntimeError, FatalError, NullFunctionError, ImportError)
+            raise InputError(f"{flag}: cannot start OpenGL with MUJOCO_GL={backend} ({start_error(e, said)}); {GL_FIX}") from None
+        finally:
+            for w in said:
+                if not str(w.message).startswith(("(655", "b'")):  # keep warnings that are not GLFW's
+                    warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+
+
+def start_error(error: BaseException, said: typing.Sequence[warnings.WarningMessage] = ()) -> str:
+    """What went wrong when a window or an OpenGL context could not start, in a few words."""
+    first = next((str(w.message) for w in said), "") or str(error) or type(error).__name__
+    return first.splitlines()[0].replace("b'", "").strip("' ")[:160]
 
 
 class FrameSampler:
@@ -196,7 +208,7 @@ class Recorder(FrameSampler):
         inset = (max(32, round(width * INSET)), max(24, round(height * INSET)))
         cameras = {"both": [("overview", width, height), ("head", *inset)], "overview": [("overview", width, height)],
                    "head": [("head", width, height)]}[camera]
-        super().__init__(cameras, fps)
+        super().__init__(cameras, fps, flag=f"--record {target}")
         self.speed, self.width, self.height, self.camera, self.timeline = speed, width, height, camera, timeline
         self.frames: list[np.ndarray] = []
         self.captions: list[list[str]] = []

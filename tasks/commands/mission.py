@@ -15,8 +15,9 @@ import json
 import os
 import sys
 import time
+import warnings
 
-from tasks.cleanup.record import CAMERAS, GL_FIX
+from tasks.cleanup.record import CAMERAS, GL_FIX, start_error
 from tasks.cli import UsageError
 
 MISSIONS = ("cleanup",)
@@ -55,13 +56,18 @@ class _Viewer:
         import mujoco.viewer
 
         self.timeline, self.mujoco = timeline, mujoco
-        try:
-            self.handle = mujoco.viewer.launch_passive(robot.model, robot.data, show_left_ui=False, show_right_ui=False)
-        except Exception as e:  # noqa: BLE001 -- GLFW reports a display it cannot open in several ways
-            why = str(e).splitlines()[0][:160] if str(e) else type(e).__name__
-            raise UsageError(f"--viewer: cannot open a window on DISPLAY={os.environ.get('DISPLAY', '')} ({why}); "
-                             "run it under a virtual display: xvfb-run -a ttm mission cleanup --viewer, "
-                             "or film headless with --record") from None
+        with warnings.catch_warnings(record=True) as said:  # GLFW's complaints, folded into the one line below
+            warnings.simplefilter("always")
+            try:
+                import glfw
+
+                if not glfw.init():  # checked here: inside launch_passive's thread a failure would hang or vanish
+                    raise RuntimeError("could not initialize GLFW")
+                self.handle = mujoco.viewer.launch_passive(robot.model, robot.data, show_left_ui=False, show_right_ui=False)
+            except Exception as e:  # noqa: BLE001 -- GLFW reports a display it cannot open in several ways
+                raise UsageError(f"--viewer: cannot open a window on DISPLAY={os.environ.get('DISPLAY', '')} "
+                                 f"({start_error(e, said)}); run it under a virtual display: xvfb-run -a ttm mission "
+                                 "cleanup --viewer, or film headless with --record") from None
         with self.handle.lock():
             self.handle.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
             self.handle.cam.fixedcamid = mujoco.mj_name2id(robot.model, mujoco.mjtObj.mjOBJ_CAMERA, "overview")
@@ -111,6 +117,11 @@ def run(args: argparse.Namespace) -> int:
                          "or use --record to film headless")
     if not args.viewer:
         os.environ.setdefault("MUJOCO_GL", "egl")  # read when mujoco is first imported, just below
+    try:
+        import mujoco  # noqa: F401 -- an unknown MUJOCO_GL fails right here
+    except (RuntimeError, ImportError, OSError) as e:
+        raise UsageError(f"cannot load MuJoCo with MUJOCO_GL={os.environ.get('MUJOCO_GL', '')} ({start_error(e)}); "
+                         f"{GL_FIX}") from None
 
     from bt_nodes import TreeBuildError
     from bt_nodes.display import text
@@ -145,7 +156,7 @@ def run(args: argparse.Namespace) -> int:
     if absent:  # the robot will simply not see them; most likely demonstrations of another scene
         print(f"ttm mission: warning: the demonstrations handle objects the scene does not have: {', '.join(absent)}",
               file=sys.stderr)
-    frames = ReportFrames() if report else None
+    frames = ReportFrames(flag=f"--report {args.report}") if report else None
     callbacks = [c for c in (recorder, frames) if c is not None]
     for c in callbacks:  # OpenGL starts now: a backend that cannot is one line before the run, not a traceback after it
         c.open(robot)

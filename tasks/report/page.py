@@ -49,8 +49,8 @@ def jpeg(frame: np.ndarray, quality: int = 72) -> str:
 class ReportFrames(FrameSampler):
     """Films the overview and head cameras for the report page, kept as JPEG (call it after every tick)."""
 
-    def __init__(self, fps: float = REPORT_FPS):
-        super().__init__([("overview", *OVERVIEW_SIZE), ("head", *HEAD_SIZE)], fps, flag="--report")
+    def __init__(self, fps: float = REPORT_FPS, flag: str = "--report"):
+        super().__init__([("overview", *OVERVIEW_SIZE), ("head", *HEAD_SIZE)], fps, flag=flag)
         self.frames: list[dict[str, typing.Any]] = []
 
     def take(self, views: dict[str, np.ndarray]) -> None:

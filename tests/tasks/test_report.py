@@ -1,0 +1,135 @@
+"""The mission report page: built live or from a tick log, self-contained, and driven in a real browser
+(Debian's chromium through Selenium and chromium-driver)."""
+
+import json
+import pathlib
+import re
+import shutil
+
+import numpy as np
+import pytest
+
+from bt_nodes.ticklog import read_tick_log
+from tasks.cleanup import DEMONSTRATIONS
+from tasks.cli import main
+from tasks.report.timeline import Timeline
+
+SYNTHETIC = sorted(str(p) for p in DEMONSTRATIONS.glob("synthetic_*.json"))
+CHROMIUM, DRIVER = shutil.which("chromium"), shutil.which("chromedriver")
+
+
+@pytest.fixture(scope="module")
+def default_run(tmp_path_factory):
+    """The default mission, run once with a report, a tick log and a recording."""
+    out = tmp_path_factory.mktemp("report")
+    code = main(["mission", "cleanup", "--report", str(out / "run.html"), "--tree-log", str(out / "run.jsonl"),
+                 "--record", str(out / "frames"), "--camera", "overview", "--quiet"])
+    assert code == 0
+    return out
+
+
+def _data(page: pathlib.Path) -> dict:
+    text = page.read_text(encoding="utf-8")
+    return json.loads(re.search(r'<script type="application/json" id="data">(.*?)</script>', text, re.S).group(1).replace("<\\/", "</"))
+
+
+def test_the_page_is_self_contained_and_small(default_run):
+    page = default_run / "run.html"
+    text = page.read_text(encoding="utf-8")
+    assert page.stat().st_size < 5_000_000
+    assert not re.search(r'<(script|link|img)[^>]+(src|href)="(https?:)?//', text)  # nothing fetched from a network
+    assert "url(http" not in text and "@import" not in text
+    data = _data(page)
+    assert [(s["subtask"], s["outcome"], s["reason"]) for s in data["spans"]] == [
+        ("cereal_bars", "failure", "not visible"), ("soy_milk", "success", ""), ("cereal_bars", "success", ""), ("rusk", "success", "")]
+    assert len(data["frames"]) >= 80 and {"overview", "head"} <= set(data["frames"][0])
+    assert data["summary"]["objects_in_box"] and data["structure"]["precedence"] == [["soy_milk", "rusk"]]
+
+
+def test_the_timeline_agrees_with_the_mission_attempts(default_run, capsys):
+    timeline = Timeline.from_records(read_tick_log(default_run / "run.jsonl"))
+    assert main(["mission", "cleanup", "--json"]) == 0
+    attempts = json.loads(capsys.readouterr().out)["attempts"]
+    assert [(s.subtask, s.outcome, s.reason, s.arms) for s in timeline.spans] == [
+        (a["subtask"], a["status"], a["reason"], a["hand"]) for a in attempts]
+    for span, a in zip(timeline.spans, attempts):
+        assert span.end == pytest.approx(a["sim_time"], abs=0.05)
+
+
+def test_report_from_a_tick_log_and_a_recording(default_run, tmp_path, capsys):
+    out = tmp_path / "again.html"
+    assert main(["report", str(default_run / "run.jsonl"), "--record", str(default_run / "frames"), "-o", str(out)]) == 0
+    assert "4 attempts" in capsys.readouterr().out
+    data = _data(out)
+    assert len(data["spans"]) == 4 and data["frames"] and data["summary"]["success"] is True
+    assert [s["name"] for s in data["structure"]["subtasks"]] == ["cereal_bars", "soy_milk", "rusk"]
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["{tmp}/missing.jsonl", "-o", "{tmp}/r.html"], "missing.jsonl: cannot read the tick log"),
+    (["{log}", "-o", "{tmp}/r.txt"], "give an .html file"),
+    (["{log}", "-o", "{tmp}/no/such/r.html"], "does not exist"),
+    (["{log}", "--record", "{tmp}/nothing", "-o", "{tmp}/r.html"], "no such file or folder"),
+])
+def test_bad_report_input_is_one_line_exit_2(default_run, tmp_path, capsys, argv, message):
+    argv = [a.format(tmp=tmp_path, log=default_run / "run.jsonl") for a in argv]
+    assert main(["report", *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1 and not (tmp_path / "r.html").exists()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    if not (CHROMIUM and DRIVER):
+        pytest.skip("needs Debian's chromium and chromium-driver (apt-get install chromium chromium-driver)")
+    webdriver = pytest.importorskip("selenium.webdriver", reason="needs selenium (pip install selenium)")
+    from selenium.webdriver.chrome.service import Service
+
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--window-size=1400,1600"):
+        options.add_argument(flag)
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    driver = webdriver.Chrome(service=Service(DRIVER), options=options)
+    yield driver
+    driver.quit()
+
+
+def _marks(driver) -> dict:
+    return driver.execute_script(
+        "const out = {}; for (const g of document.querySelectorAll('#tree .node')) {"
+        " const m = g.querySelector('.mark'); if (m) out[g.dataset.name] = m.textContent; } return out;")
+
+
+def test_the_report_in_a_real_browser(default_run, browser, tmp_path):
+    from selenium.webdriver.common.by import By
+
+    browser.get((default_run / "run.html").as_uri())
+    errors = [e for e in browser.get_log("browser") if e["level"] in ("SEVERE", "ERROR")]
+    assert errors == []
+    bars = browser.find_elements(By.CSS_SELECTOR, "#timeline .attempt")
+    assert len(bars) == 4
+    assert "failure" in bars[0].get_attribute("class") and bars[0].get_attribute("data-reason") == "not visible"
+    assert "not visible" in bars[0].find_element(By.TAG_NAME, "title").get_attribute("textContent")
+    soy = next(b for b in bars if b.get_attribute("data-subtask") == "soy_milk")
+    success = int(soy.get_attribute("data-index"))
+    slider = browser.find_element(By.ID, "slider")
+    browser.execute_script("arguments[0].value = arguments[1]; arguments[0].dispatchEvent(new Event('input'))", slider, success - 1)
+    before = _marks(browser)
+    browser.execute_script("arguments[0].value = arguments[1]; arguments[0].dispatchEvent(new Event('input'))", slider, success)
+    after = _marks(browser)
+    assert before["cereal_bars"].startswith("{deferred: not visible") and before["rusk"] == "{waits for soy_milk}"
+    assert after["soy_milk"] == "{done #1}" and "cereal_bars" not in after and after != before
+    overview_before = browser.find_element(By.ID, "overview").get_attribute("src")
+    soy.click()  # a click on the timeline jumps to the end of that attempt
+    assert int(slider.get_attribute("value")) == success
+    browser.execute_script("arguments[0].value = 0; arguments[0].dispatchEvent(new Event('input'))", slider)
+    assert browser.find_element(By.ID, "overview").get_attribute("src") != overview_before  # the frames follow
+    shot = tmp_path / "page.png"
+    browser.save_screenshot(str(shot))
+    from PIL import Image
+
+    with Image.open(shot) as image:
+        pixels = np.asarray(image.convert("RGB"), dtype=float)
+    assert pixels.std() > 20 and len(np.unique(pixels.reshape(-1, 3)[::97], axis=0)) > 200  # not blank
+    assert [e for e in browser.get_log("browser") if e["level"] in ("SEVERE", "ERROR")] == []
