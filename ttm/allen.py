@@ -25,6 +25,9 @@ DEFAULT_MARGIN = 0.33
 
 MARGIN_STEP = 0.001
 """The margin is reduced by 1 ms per retry: the k-th try uses ``margin - k * MARGIN_STEP``."""
+MAX_MARGIN = 60.0
+"""The largest margin accepted (s). "When" means within a margin of the other endpoint; a minute is far
+beyond any human hesitation, and the retry ladder (one step per ms) stays small (60,000 steps)."""
 
 
 class Relation(enum.Enum):

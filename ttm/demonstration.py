@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import pathlib
 import warnings
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping
 
 from ttm.errors import InputError
-from ttm.files import read_json, write_atomic
+from ttm.files import Invalid, array, fields, name as checked_name, number, read_json, shown, write_atomic
 
 DEMONSTRATION_FORMAT = "ttm-demonstration/1"
 
@@ -33,6 +34,16 @@ BIMACS_OBJECTS = (
 """KIT Bimanual Actions Dataset object ids, in id order."""
 
 BIMACS_FPS = 30.0
+
+MAX_WEIGHT = 1e6
+"""The largest weight of one demonstration. Models count weights in fixed point (``ttm.model``), exactly
+in any order up to a summed weight of 2**53 units of 1e-6 (about 9e9), so a million per demonstration
+leaves room for thousands of them; a heavier one is refused."""
+MAX_TIME = 1e9
+"""Segment times lie within +-1e9 s (32 years): the relations' arithmetic stays exact far beyond any
+recording."""
+MAX_FPS = 1e6
+"""The largest frame rate accepted for bimacs takes."""
 
 
 class DemonstrationError(InputError):
@@ -67,8 +78,8 @@ class Segment:
     """The model's name of the action, ``verb object``."""
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.start) and math.isfinite(self.end)):
-            raise DemonstrationError(f"{self.verb!r}: non-finite time ({self.start}, {self.end})")
+        if not (abs(self.start) <= MAX_TIME and abs(self.end) <= MAX_TIME):  # also false for NaN
+            raise DemonstrationError(f"{self.verb!r}: time outside +-{MAX_TIME:g} s ({self.start}, {self.end})")
         if self.end <= self.start:
             raise DemonstrationError(f"{self.verb!r}: end <= start ({self.end} <= {self.start})")
         object.__setattr__(self, "action", action_name(self.verb, self.object))
@@ -132,57 +143,57 @@ class Demonstration:
         if not isinstance(d, dict):
             raise DemonstrationError(f"expected a JSON object, got {type(d).__name__}", file, fallback)
         name = d.get("name", fallback or "demonstration")
-        if not isinstance(name, str):
-            raise DemonstrationError(f"'name' must be a string, got {name!r}", file, fallback)
+        try:
+            name = checked_name(name, "'name'", spaces=True)
+        except Invalid as e:
+            raise DemonstrationError(str(e), file, fallback) from None
         if d.get("format") != DEMONSTRATION_FORMAT:
-            got = "no 'format' key" if "format" not in d else f"format {d['format']!r}"
+            got = "no 'format' key" if "format" not in d else f"format {shown(d['format'])}"
             raise DemonstrationError(f"unknown format tag ({got}; expected {DEMONSTRATION_FORMAT!r})", file, name)
+        try:
+            fields(d, ("format",), ("name", "weight", "tracks"))
+        except Invalid as e:
+            raise DemonstrationError(str(e), file, name) from None
         weight = _check_weight(d.get("weight", 1.0), file, name)
         if "tracks" not in d:
             raise DemonstrationError("missing key 'tracks' (an object of track name -> segments)", file, name)
         tracks = d["tracks"]
         if not isinstance(tracks, dict) or not tracks:
-            raise DemonstrationError(f"'tracks' must be a non-empty object of track name -> segments, got {tracks!r}", file, name)
+            raise DemonstrationError(f"'tracks' must be a non-empty object of track name -> segments, got {shown(tracks)}", file, name)
         parsed = {}
         for track, items in tracks.items():
-            if not isinstance(items, list):
-                raise DemonstrationError(f"track {track!r} must be a list of segments", file, name)
-            segments = tuple(_parse_segment(item, file, name, f"track {track!r}, segment {i}") for i, item in enumerate(items))
+            where = f"track {shown(track)}"
+            try:
+                checked_name(track, "a track name")
+                array(items, where)
+            except Invalid as e:
+                raise DemonstrationError(str(e), file, name) from None
+            segments = tuple(_parse_segment(item, file, name, f"{where}, segment {i}") for i, item in enumerate(items))
             parsed[track] = _check_track(segments, file, name, track)
         return cls(name=name, tracks=parsed, weight=weight)
 
 
 def _parse_segment(item: Any, file: str | None, demo: str, where: str) -> Segment:
-    if not isinstance(item, dict):
-        raise DemonstrationError(f"a segment must be an object, got {item!r}", file, demo, where)
-    for key in ("action", "start", "end"):
-        if key not in item:
-            raise DemonstrationError(f"missing key {key!r}", file, demo, where)
-    verb, obj = item["action"], item.get("object")
-    if not isinstance(verb, str) or not verb.strip() or " " in verb.strip():
-        raise DemonstrationError(f"'action' must be a verb without spaces, got {verb!r}", file, demo, where)
-    if obj is not None and (not isinstance(obj, str) or not obj.strip() or " " in obj.strip()):
-        raise DemonstrationError(f"'object' must be a name without spaces, got {obj!r}", file, demo, where)
-    times = []
-    for key in ("start", "end"):
-        v = item[key]
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise DemonstrationError(f"{key!r} must be a number of seconds, got {v!r}", file, demo, where)
-        if not math.isfinite(v):
-            raise DemonstrationError(f"{key!r} is not finite ({v})", file, demo, where)
-        times.append(float(v))
-    start, end = times
+    try:
+        fields(item, ("action", "start", "end"), ("object",), "a segment object")
+        verb = checked_name(item["action"], "'action'")
+        obj = item.get("object")
+        obj = None if obj is None else checked_name(obj, "'object'")
+        start, end = (float(number(item[key], repr(key), -MAX_TIME, MAX_TIME)) for key in ("start", "end"))
+    except Invalid as e:
+        raise DemonstrationError(str(e), file, demo, where) from None
     if end <= start:
         raise DemonstrationError(f"end <= start ({end} <= {start})", file, demo, where)
-    return Segment(start, end, verb.strip(), obj.strip() if obj else None)
+    return Segment(start, end, verb, obj)
 
 
 def _check_weight(weight: Any, file: str | None, demo: str) -> float:
-    if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not math.isfinite(weight):
-        raise DemonstrationError(f"'weight' must be a finite number, got {weight!r}", file, demo)
-    if weight < 0:
+    if isinstance(weight, (int, float)) and not isinstance(weight, bool) and weight < 0:
         raise DemonstrationError(f"negative weight ({weight})", file, demo)
-    return float(weight)
+    try:
+        return float(number(weight, "'weight'", 0, MAX_WEIGHT))
+    except Invalid as e:
+        raise DemonstrationError(str(e), file, demo) from None
 
 
 def _check_track(segments: tuple[Segment, ...], file: str | None, demo: str, track: str) -> tuple[Segment, ...]:
@@ -202,7 +213,13 @@ def _check_track(segments: tuple[Segment, ...], file: str | None, demo: str, tra
 # --------------------------------------------------------------------------------------------------
 
 
-def _files(path: pathlib.Path) -> list[pathlib.Path]:
+def demonstration_files(path: str | pathlib.Path) -> list[pathlib.Path]:
+    """The files a path stands for: itself, or a folder's ``.json`` files (recursively, in name order).
+
+    Raises:
+        DemonstrationError: for a missing path or a folder without ``.json`` files.
+    """
+    path = pathlib.Path(path)
     if path.is_dir():
         files = sorted(p for p in path.rglob("*.json") if p.is_file())
         if not files:
@@ -211,6 +228,22 @@ def _files(path: pathlib.Path) -> list[pathlib.Path]:
     if not path.exists():
         raise DemonstrationError("no such file or directory", str(path))
     return [path]
+
+
+def check_distinct(paths: Iterable[str | pathlib.Path]) -> None:
+    """Refuse inputs that name one file twice (directly or through folders): it would count twice.
+
+    Raises:
+        DemonstrationError: naming the file and both ways it was given.
+    """
+    seen: dict[str, str] = {}
+    for path in paths:
+        for file in demonstration_files(path):
+            key = os.path.realpath(file)
+            if key in seen:
+                via = "" if seen[key] == str(path) else f" (through {seen[key]} and {path})"
+                raise DemonstrationError(f"given twice{via}; every demonstration counts once", str(file))
+            seen[key] = str(path)
 
 
 def load_demonstrations(path: str | pathlib.Path) -> list[Demonstration]:
@@ -223,7 +256,7 @@ def load_demonstrations(path: str | pathlib.Path) -> list[Demonstration]:
         DemonstrationError: for the first invalid file, demonstration or segment.
     """
     demos: list[Demonstration] = []
-    for file in _files(pathlib.Path(path)):
+    for file in demonstration_files(path):
         data = read_json(file, "demonstrations", DemonstrationError)
         items = data if isinstance(data, list) else [data]
         if not items:
@@ -251,42 +284,78 @@ def bimacs_from_dict(
     Raises:
         DemonstrationError: for a malformed take.
     """
-    if fps <= 0 or not math.isfinite(fps):
-        raise DemonstrationError(f"fps must be positive, got {fps}", file, name)
+    try:
+        number(fps, "fps", 0, MAX_FPS, above=True)
+    except Invalid as e:
+        raise DemonstrationError(str(e), file, name) from None
     if not isinstance(d, dict):
         raise DemonstrationError("expected a JSON object with 'right_hand' and 'left_hand'", file, name)
-    hands = [k for k in ("left_hand", "right_hand") if k in d]
+    try:
+        fields(d, (), _BIMACS_KEYS)
+    except Invalid as e:
+        raise DemonstrationError(str(e), file, name) from None
+    hands = [k for k in _BIMACS_HANDS if k in d]
     if not hands:
         raise DemonstrationError("missing key 'right_hand' / 'left_hand'", file, name)
-    objects = d.get("objects") or {}
+    labels = _bimacs_labels(d, hands, file, name)
     skip = set(skip)
     tracks: dict[str, tuple[Segment, ...]] = {}
     for hand in hands:
         seq = d[hand]
-        if not isinstance(seq, list) or len(seq) < 3 or len(seq) % 2 == 0:
-            raise DemonstrationError(f"{hand!r} must be [f0, a0, f1, ..., fN] (odd length >= 3)", file, name)
-        labels = objects.get(hand) if isinstance(objects, dict) else None
         segments = []
         for i in range(0, len(seq) - 1, 2):
             where = f"{hand}, segment {i // 2}"
             f0, act, f1 = seq[i], seq[i + 1], seq[i + 2]
-            for f in (f0, f1):
-                if isinstance(f, bool) or not isinstance(f, (int, float)) or not math.isfinite(f):
-                    raise DemonstrationError(f"frame must be a number, got {f!r}", file, name, where)
+            try:
+                for f in (f0, f1):
+                    number(f, "a frame", 0, MAX_TIME)
+            except Invalid as e:
+                raise DemonstrationError(str(e), file, name, where) from None
             if act is None:
                 warnings.warn(f"{file or name}: {where}: null action id skipped", stacklevel=2)
                 continue
             if isinstance(act, bool) or not isinstance(act, int) or not 0 <= act < len(BIMACS_ACTIONS):
-                raise DemonstrationError(f"unknown action id {act!r} (0..{len(BIMACS_ACTIONS) - 1})", file, name, where)
+                raise DemonstrationError(f"unknown action id {shown(act)} (0..{len(BIMACS_ACTIONS) - 1})", file, name, where)
             verb = BIMACS_ACTIONS[act]
             if verb in skip:
                 continue
             if f1 <= f0:
                 raise DemonstrationError(f"end <= start (frames {f1} <= {f0})", file, name, where)
-            obj = _bimacs_object(labels[i // 2] if labels and i // 2 < len(labels) else None, file, name, where)
+            if not (abs(f0 / fps) <= MAX_TIME and abs(f1 / fps) <= MAX_TIME):
+                raise DemonstrationError(f"frames {f0}..{f1} at {fps:g} fps lie beyond {MAX_TIME:g} s", file, name, where)
+            obj = _bimacs_object(labels[hand][i // 2] if hand in labels else None, file, name, where)
             segments.append(Segment(f0 / fps, f1 / fps, verb, obj))
         tracks[hand.removesuffix("_hand")] = _check_track(tuple(segments), file, name, hand)
     return Demonstration(name=name, tracks=tracks)
+
+
+_BIMACS_HANDS = ("left_hand", "right_hand")
+_BIMACS_KEYS = (*_BIMACS_HANDS, "objects")
+
+
+def _bimacs_labels(d: dict, hands: list[str], file: str | None, demo: str) -> dict[str, list]:
+    """The hands' sequences checked, and their ``objects`` labels: an object of hand -> one label per segment."""
+    for hand in hands:
+        seq = d[hand]
+        if not isinstance(seq, list) or len(seq) < 3 or len(seq) % 2 == 0:
+            raise DemonstrationError(f"{hand!r} must be [f0, a0, f1, ..., fN] (odd length >= 3), got {shown(seq)}", file, demo)
+    objects = d.get("objects")
+    if objects is None:
+        return {}
+    try:
+        fields(objects, (), hands, "an object of hand -> one object label per segment")
+    except Invalid as e:
+        absent = [h for h in _BIMACS_HANDS if h not in hands and isinstance(objects, dict) and h in objects]
+        if absent:
+            raise DemonstrationError(f"objects: labels for {absent[0]!r}, which the take does not have", file, demo) from None
+        raise DemonstrationError(f"objects: {e}", file, demo) from None
+    for hand, labels in objects.items():
+        n = len(d[hand]) // 2
+        if not isinstance(labels, list):
+            raise DemonstrationError(f"objects: {hand!r} must be an array of {n} labels, got {shown(labels)}", file, demo)
+        if len(labels) != n:
+            raise DemonstrationError(f"objects: {hand!r} has {len(labels)} labels for {n} segments (one per segment)", file, demo)
+    return objects
 
 
 def _bimacs_object(label: Any, file: str | None, demo: str, where: str) -> str | None:
@@ -294,9 +363,11 @@ def _bimacs_object(label: Any, file: str | None, demo: str, where: str) -> str |
         return None
     if isinstance(label, int) and not isinstance(label, bool) and 0 <= label < len(BIMACS_OBJECTS):
         return BIMACS_OBJECTS[label]
-    if isinstance(label, str) and label.strip() and " " not in label.strip():
-        return label.strip()
-    raise DemonstrationError(f"unknown object label {label!r}", file, demo, where)
+    try:
+        return checked_name(label, "object label")
+    except Invalid:
+        raise DemonstrationError(f"unknown object label {shown(label)} (an id 0..{len(BIMACS_OBJECTS) - 1} or a name)",
+                                 file, demo, where) from None
 
 
 def load_bimacs(path: str | pathlib.Path, fps: float = BIMACS_FPS) -> list[Demonstration]:
@@ -307,7 +378,7 @@ def load_bimacs(path: str | pathlib.Path, fps: float = BIMACS_FPS) -> list[Demon
     """
     root = pathlib.Path(path)
     demos = []
-    for file in _files(root):
+    for file in demonstration_files(root):
         name = str(file.relative_to(root).with_suffix("")) if root.is_dir() else file.stem
         demos.append(bimacs_from_dict(read_json(file, "bimacs ground truth", DemonstrationError), name, fps, str(file)))
     return demos

@@ -12,21 +12,27 @@ from __future__ import annotations
 
 import functools
 import json
-import math
 import pathlib
+from collections import Counter
 from dataclasses import dataclass
 from typing import Any, Iterable
 
 import numpy as np
 
-from ttm.allen import DEFAULT_MARGIN, INVERSE_INDEX, RELATIONS, Relation, parse_relation, relate_arrays
-from ttm.demonstration import Demonstration
+from ttm.allen import DEFAULT_MARGIN, INVERSE_INDEX, MAX_MARGIN, RELATIONS, Relation, parse_relation, relate_arrays
+from ttm.demonstration import MAX_WEIGHT, Demonstration
 from ttm.errors import InputError
-from ttm.files import read_json, write_atomic
+from ttm.files import Invalid, array, fields, name as checked_name, number, read_json, shown, write_atomic
 
 MODEL_FORMAT = "ttm-model/1"
 WEIGHT_QUANTUM = 1e-6
 """Frequencies are integers in units of this weight; a demonstration's weight is rounded to it."""
+MAX_TOTAL_WEIGHT = 2**53 * WEIGHT_QUANTUM
+"""The largest summed weight of a model (about 9.007e9): supports and ``together`` are summed exactly, in
+any order, up to 2**53 units. One demonstration weighs at most :data:`ttm.demonstration.MAX_WEIGHT`."""
+MAX_FREQUENCY = 2**62 * WEIGHT_QUANTUM
+"""The largest relation frequency (about 4.6e12): a frequency counts every pair of occurrences, so actions
+that recur in heavy demonstrations reach it first; int64 holds it exactly."""
 
 _N = len(RELATIONS)
 
@@ -69,9 +75,10 @@ class TemporalTaskModel:
     """
 
     def __init__(self, margin: float = DEFAULT_MARGIN):
-        if not (isinstance(margin, (int, float)) and math.isfinite(margin) and margin >= 0):
-            raise ModelError(f"margin must be a finite number >= 0 seconds, got {margin!r}")
-        self.margin = float(margin)
+        try:
+            self.margin = float(number(margin, "the margin (s)", 0, MAX_MARGIN))
+        except Invalid as e:
+            raise ModelError(str(e)) from None
         self._names: list[str] = []
         self._index: dict[str, int] = {}
         self._freq = np.zeros((0, 0, _N), dtype=np.int64)
@@ -79,6 +86,7 @@ class TemporalTaskModel:
         self._first = np.zeros((0, 0), dtype=np.int64)
         self._total = 0
         self._count = 0
+        self._peak = 0  # an upper bound of every frequency (units), kept below 2**62
         self._forbidden: set[tuple[str, int, str]] = set()
 
     # ---------------------------------------------------------------------------------------- reading
@@ -169,6 +177,7 @@ class TemporalTaskModel:
         """
         demos = list(demos)
         units = np.array([self._weight_units(d, weight) for d in demos], dtype=np.int64)
+        peak = self._check_range(demos, units)
         sizes = np.array([sum(len(t) for t in d.tracks.values()) for d in demos], dtype=np.int64)
         segments = [s for d in demos for t in d.tracks.values() for s in t]
         ids = self._ids(s.action for s in segments)
@@ -197,15 +206,38 @@ class TemporalTaskModel:
             self._first[:n, :n] += ((f[:, :, None] < f[:, None, :]) & np.isfinite(f)[:, None, :]).sum(axis=0)
         self._total += int(units.sum())
         self._count += len(demos)
+        self._peak = peak
         self._apply_forbidden()
 
     @staticmethod
     def _weight_units(demo: Demonstration, weight: float | None) -> int:
         w = demo.weight if weight is None else weight
         try:
-            return _units(w)
-        except ValueError:
-            raise ModelError(f"demonstration {demo.name!r}: weight must be a finite number >= 0, got {w!r}") from None
+            return _units(number(w, "weight", 0, MAX_WEIGHT))
+        except Invalid as e:
+            raise ModelError(f"demonstration {demo.name!r}: {e}") from None
+
+    def _check_range(self, demos: list[Demonstration], units: np.ndarray) -> int:
+        """The new bound of every frequency, after checking that the total and the frequencies stay exact.
+
+        A frequency grows per demonstration by at most its weight times the product of the two largest
+        occurrence counts of different actions.
+
+        Raises:
+            ModelError: when the model would leave the range it holds exactly.
+        """
+        total = self._total + int(units.sum())
+        if total > 2**53:
+            raise ModelError(f"the summed weight would reach {total * WEIGHT_QUANTUM:.6g}, above the model's exact "
+                             f"limit {MAX_TOTAL_WEIGHT:.6g}")
+        peak = self._peak
+        for d, u in zip(demos, units.tolist()):
+            top = sorted(Counter(s.action for t in d.tracks.values() for s in t).values())[-2:]
+            peak += top[0] * top[1] * u if len(top) == 2 else 0
+        if peak > 2**62:
+            raise ModelError(f"relation frequencies could reach {peak * WEIGHT_QUANTUM:.6g}, above the model's exact "
+                             f"limit {MAX_FREQUENCY:.6g} (lower the weights)")
+        return peak
 
     def _count_pairs(self, ids, starts, ends, units, offsets, sizes, demos: range) -> None:
         pairs = [_upper_pairs(int(sizes[k])) for k in demos]
@@ -250,6 +282,7 @@ class TemporalTaskModel:
         other._names, other._index = list(self._names), dict(self._index)
         other._freq, other._together, other._first = self._freq.copy(), self._together.copy(), self._first.copy()
         other._total, other._count, other._forbidden = self._total, self._count, set(self._forbidden)
+        other._peak = self._peak
         return other
 
     # ---------------------------------------------------------------------------------------- comparing
@@ -318,46 +351,20 @@ class TemporalTaskModel:
         where = f"{file}: " if file else ""
         if not isinstance(d, dict) or d.get("format") != MODEL_FORMAT:
             got = d.get("format") if isinstance(d, dict) else type(d).__name__
-            raise ModelError(f"{where}not a {MODEL_FORMAT} document (format: {got!r})")
-        item = "the document"
-        try:
-            model = cls(_field(d, "margin", float))
-            actions = _field(d, "actions", list)
-            for k, a in enumerate(actions):
-                item = f"action {k}"
-                name = _field(a, "name", str)
-                if name in model._index:
-                    raise ValueError(f"{name!r} is listed twice")
-                i = model._ids([name])[0]
-                model._together[i, i] = _units(_field(a, "support", float))
-            seen = set()
-            for k, e in enumerate(_field(d, "edges", list)):
-                item = f"edge {k}"
-                a, b = _field(e, "from", str), _field(e, "to", str)
-                item = f"edge {k} ({a!r} -> {b!r})"
-                ia, ib = model._id(a), model._id(b)
-                if ia == ib or frozenset((a, b)) in seen:
-                    raise ValueError("an edge joins two different actions, once per pair")
-                seen.add(frozenset((a, b)))
-                model._together[ia, ib] = model._together[ib, ia] = _units(_field(e, "together", float))
-                first = _field(e, "first_before", list)
-                if len(first) != 2 or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in first):
-                    raise ValueError(f"'first_before' must be two counts >= 0, got {first!r}")
-                model._first[ia, ib], model._first[ib, ia] = first
-                for name, value in _field(e, "frequencies", dict).items():
-                    r = parse_relation(name).index
-                    model._freq[ia, ib, r] = model._freq[ib, ia, INVERSE_INDEX[r]] = _units(value)
-            for k, f in enumerate(d.get("forbidden", [])):
-                item = f"forbidden rule {k}"
-                model._forbidden.add((_field(f, "from", str), parse_relation(_field(f, "relation", str)).index, _field(f, "to", str)))
-            item = "the document"
-            count = _field(d, "demonstrations", int)
-            if count < 0:
-                raise ValueError(f"'demonstrations' must be >= 0, got {count}")
-            model._count, model._total = count, _units(_field(d, "total_weight", float))
-        except (ModelError, KeyError, TypeError, ValueError) as e:
-            message = e.args[0] if isinstance(e, KeyError) else e
-            raise ModelError(f"{where}{item}: {message}") from None
+            raise ModelError(f"{where}not a {MODEL_FORMAT} document (format: {shown(got)})")
+        doc = _Document(d, where)
+        model = cls(doc.margin)
+        ids = model._ids(name for name, _ in doc.actions)
+        for i, (_, support) in zip(ids, doc.actions):
+            model._together[i, i] = support
+        for a, b, together, first, freq in doc.edges:
+            ia, ib = model._index[a], model._index[b]
+            model._together[ia, ib] = model._together[ib, ia] = together
+            model._first[ia, ib], model._first[ib, ia] = first
+            for r, value in freq.items():
+                model._freq[ia, ib, r] = model._freq[ib, ia, INVERSE_INDEX[r]] = value
+        model._forbidden = set(doc.forbidden)
+        model._count, model._total, model._peak = doc.count, doc.total, doc.peak
         model._apply_forbidden()
         return model
 
@@ -378,20 +385,86 @@ def _upper_pairs(size: int) -> tuple[np.ndarray, np.ndarray]:
     return np.triu_indices(size, k=1)
 
 
-def _units(value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-        raise ValueError(f"a weight must be a finite number >= 0, got {value!r}")
+def _units(value: float) -> int:
+    """A checked weight in fixed-point units."""
     return int(round(value / WEIGHT_QUANTUM))
 
 
-def _field(d: Any, key: str, kind: type) -> Any:
-    """``d[key]``, which must be a ``kind`` (a float may be written as an integer)."""
-    if not isinstance(d, dict):
-        raise ValueError(f"expected an object, got {d!r}")
-    if key not in d:
-        raise ValueError(f"missing key {key!r}")
-    value = d[key]
-    kinds = (int, float) if kind is float else (kind,)
-    if isinstance(value, bool) or not isinstance(value, kinds):
-        raise ValueError(f"{key!r} must be {'a number' if kind in (int, float) else 'a ' + kind.__name__}, got {value!r}")
-    return value
+_MODEL_KEYS = ("format", "margin", "actions", "edges", "demonstrations", "total_weight")
+_RELATION_NAMES = tuple(r.value for r in RELATIONS)
+
+
+class _Document:
+    """The checked content of a ``ttm-model/1`` document, in fixed-point units.
+
+    Besides the form of every field it checks what a model written by :meth:`TemporalTaskModel.save` always
+    satisfies, so that a tampered or corrupted file is refused: a support at most the total weight,
+    ``together`` at most both supports, ``first_before`` counts at most the number of demonstrations,
+    forbidden rules between two different actions.
+
+    Raises:
+        ModelError: ``"<file>: <item>: <reason>"``.
+    """
+
+    def __init__(self, d: dict, where: str):
+        item = "the document"
+        try:
+            fields(d, _MODEL_KEYS, ("forbidden",))
+            self.margin = number(d["margin"], "'margin'", 0, MAX_MARGIN)
+            self.count = number(d["demonstrations"], "'demonstrations'", 0, 2**53, integer=True)
+            total = number(d["total_weight"], "'total_weight'", 0, min(MAX_TOTAL_WEIGHT, self.count * MAX_WEIGHT))
+            self.total = _units(total)
+            self.actions: list[tuple[str, int]] = []
+            support: dict[str, int] = {}
+            for k, a in enumerate(array(d["actions"], "'actions'")):
+                item = f"action {k}"
+                fields(a, ("name", "support"))
+                name = checked_name(a["name"], "'name'", spaces=True)
+                item = f"action {k} ({name!r})"
+                if name in support:
+                    raise Invalid("listed twice")
+                support[name] = _units(number(a["support"], "'support'", 0, total))
+                self.actions.append((name, support[name]))
+            self.edges: list[tuple[str, str, int, tuple[int, int], dict[int, int]]] = []
+            seen: set[frozenset[str]] = set()
+            self.peak = 0
+            for k, e in enumerate(array(d["edges"], "'edges'")):
+                item = f"edge {k}"
+                fields(e, ("from", "to", "together", "first_before", "frequencies"))
+                a, b = (self._action(e[key], key, support) for key in ("from", "to"))
+                item = f"edge {k} ({a!r} -> {b!r})"
+                if a == b or frozenset((a, b)) in seen:
+                    raise Invalid("an edge joins two different actions, once per pair")
+                seen.add(frozenset((a, b)))
+                together = _units(number(e["together"], "'together'", 0, total, above=True))
+                if together > min(support[a], support[b]):
+                    raise Invalid(f"'together' ({e['together']}) exceeds the support of {a!r} or {b!r}")
+                first = array(e["first_before"], "'first_before'", 2)
+                first = tuple(number(v, "a 'first_before' count", 0, self.count, integer=True) for v in first)
+                if sum(first) > self.count:
+                    raise Invalid(f"'first_before' counts {list(first)} exceed the {self.count} demonstrations")
+                freq = {}
+                for rel, value in fields(e["frequencies"], (), _RELATION_NAMES, "an object of relation -> frequency").items():
+                    freq[parse_relation(rel).index] = units = _units(number(value, f"frequency {rel!r}", 0, MAX_FREQUENCY))
+                    self.peak = max(self.peak, units)
+                self.edges.append((a, b, together, first, freq))  # type: ignore[arg-type]
+            self.forbidden: set[tuple[str, int, str]] = set()
+            for k, f in enumerate(array(d.get("forbidden", []), "'forbidden'")):
+                item = f"forbidden rule {k}"
+                fields(f, ("from", "relation", "to"))
+                a, b = (checked_name(f[key], repr(key), spaces=True) for key in ("from", "to"))
+                if a == b:
+                    raise Invalid(f"a rule relates two different actions, got {a!r} twice")
+                relation = f["relation"]
+                if not isinstance(relation, str) or relation not in _RELATION_NAMES:
+                    raise Invalid(f"unknown relation {shown(relation)} (known: {', '.join(_RELATION_NAMES)})")
+                self.forbidden.add((a, parse_relation(relation).index, b))
+        except Invalid as e:
+            raise ModelError(f"{where}{item}: {e}") from None
+
+    @staticmethod
+    def _action(value: Any, key: str, support: dict[str, int]) -> str:
+        name = checked_name(value, repr(key), spaces=True)
+        if name not in support:
+            raise Invalid(f"{key!r} names an unknown action {shown(name)}")
+        return name

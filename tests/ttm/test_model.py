@@ -169,10 +169,10 @@ def _saved(tmp_path):
 @pytest.mark.parametrize("change, message", [
     (lambda d: d["edges"][0].update(to=d["edges"][0]["from"]), "edge 0 ('pour cereals' -> 'pour cereals'): an edge joins two different actions"),
     (lambda d: d["edges"].append(dict(d["edges"][0])), "edge 1 ('pour cereals' -> 'pour milk'): an edge joins two different actions, once per pair"),
-    (lambda d: d["edges"][0]["frequencies"].update(before="9"), "edge 0 ('pour cereals' -> 'pour milk'): a weight must be a finite number >= 0, got '9'"),
-    (lambda d: d["edges"][0].update(to="pour tea"), "edge 0 ('pour cereals' -> 'pour tea'): unknown action 'pour tea'"),
-    (lambda d: d.update(demonstrations=-1), "the document: 'demonstrations' must be >= 0"),
-    (lambda d: d.update(actions=None), "the document: 'actions' must be a list, got None"),
+    (lambda d: d["edges"][0]["frequencies"].update(before="9"), "edge 0 ('pour cereals' -> 'pour milk'): frequency 'before' must be a number, got '9'"),
+    (lambda d: d["edges"][0].update(to="pour tea"), "edge 0: 'to' names an unknown action 'pour tea'"),
+    (lambda d: d.update(demonstrations=-1), "the document: 'demonstrations' must be an integer >= 0"),
+    (lambda d: d.update(actions=None), "the document: 'actions' must be an array, got None"),
     (lambda d: d["actions"][1].pop("support"), "action 1: missing key 'support'"),
 ])
 def test_bad_model_items_are_named(tmp_path, change, message):
