@@ -250,6 +250,15 @@ def naive_relations(counts: np.ndarray) -> np.ndarray:
 # --------------------------------------------------------------------------------------------------
 
 
+NOISE_LIMITS = {"jitter": 10.0, "drop": 1.0, "spurious": 10.0, "errors": 1.0}
+"""The largest value of each noise parameter."""
+NOISE_REASONS = {
+    "jitter": "seconds of boundary noise; 10 s already scrambles every demonstration",
+    "drop": "a probability", "errors": "a fraction",
+    "spurious": "extra segments per segment; 10 drowns the demonstrations and larger rates only cost time",
+}
+
+
 @dataclass(frozen=True)
 class Noise:
     """Corruption of demonstrations, applied once and identically for all methods.
@@ -273,9 +282,8 @@ class Noise:
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
                 raise InputError(f"noise {f.name} must be a finite number >= 0, got {v!r}")
-        for name in ("drop", "errors"):
-            if getattr(self, name) > 1:
-                raise InputError(f"noise {name} is a fraction in [0, 1], got {getattr(self, name)}")
+            if v > NOISE_LIMITS[f.name]:
+                raise InputError(f"noise {f.name} must be at most {NOISE_LIMITS[f.name]:g}, got {v!r} ({NOISE_REASONS[f.name]})")
 
     @property
     def any(self) -> bool:

@@ -8,7 +8,7 @@ goes through it; ``robot_sim.jsonfile`` is its copy for scenes, since ``robot_si
   (:data:`MAX_DEPTH`), duplicate keys and integers beyond float range are refused, naming the file
   and where (``NaN`` and ``Infinity`` are read, and refused by :func:`number` with the item they are in);
 - :func:`fields`, :func:`number`, :func:`name`, :func:`array`: one checked JSON field each; they raise
-  :class:`Invalid` with the reason, and the reader prefixes the file and the item;
+  :class:`Invalid` with the reason, and the reader prefixes the file and the item (:func:`at` does it);
 - :func:`shown`: a value as it appears in a message, cut to :data:`SHOWN` characters.
 
 Writing: :func:`write_atomic` (see :func:`check_output` for the rules on output paths).
@@ -25,7 +25,8 @@ import signal
 import stat
 import sys
 import tempfile
-from typing import Any, Iterable
+from contextlib import contextmanager
+from typing import Any, Iterable, Iterator
 
 from ttm.errors import InputError
 
@@ -159,6 +160,15 @@ def read_json(path: str | os.PathLike, what: str = "file", error: type[InputErro
 # --------------------------------------------------------------------------------------------------
 # Fields: each raises Invalid(reason); the reader adds the file and the item
 # --------------------------------------------------------------------------------------------------
+
+
+@contextmanager
+def at(where: str, error: type[InputError] = InputError) -> Iterator[None]:
+    """Turn an :class:`Invalid` raised inside into ``error("<where>: <reason>")``."""
+    try:
+        yield
+    except Invalid as e:
+        raise error(f"{where}: {e}") from None
 
 
 def fields(d: Any, required: Iterable[str] = (), optional: Iterable[str] = (), what: str = "an object") -> dict[str, Any]:

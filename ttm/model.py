@@ -337,9 +337,13 @@ class TemporalTaskModel:
             ],
         }
 
+    def dumps(self) -> str:
+        """The model file's text (what :meth:`save` writes)."""
+        return json.dumps(self.to_dict(), indent=1) + "\n"
+
     def save(self, path: str | pathlib.Path) -> None:
         """Write the model as JSON, atomically: a crash mid-save leaves the old file whole."""
-        write_atomic(path, json.dumps(self.to_dict(), indent=1) + "\n")
+        write_atomic(path, self.dumps())
 
     @classmethod
     def from_dict(cls, d: Any, file: str | None = None) -> "TemporalTaskModel":

@@ -9,6 +9,7 @@ import networkx as nx
 
 from ttm.allen import Relation, parse_relation
 from ttm.errors import InputError
+from ttm.files import Invalid, array, fields, name as checked_name, shown
 
 STRUCTURE_FORMAT = "ttm-structure/1"
 
@@ -74,17 +75,34 @@ class Subtask:
         }
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "Subtask":
-        return cls(
-            id=d["id"],
-            name=d.get("name", d["id"]),
-            actions=tuple(d["actions"]),
-            threads=tuple(tuple(t) for t in d["threads"]),
-            kind=d["kind"],
-            relations=tuple(
-                FixedRelation(r["from"], parse_relation(r["relation"]), r["to"]) for r in d.get("relations", ())
-            ),
-        )
+    def from_dict(cls, d: Any) -> "Subtask":
+        """Read one subtask of a ``ttm-structure/1`` document.
+
+        Raises:
+            Invalid: naming the field at fault.
+        """
+        fields(d, ("id", "actions", "threads", "kind"), ("name", "relations"))
+        actions = tuple(checked_name(a, "an action", spaces=True) for a in array(d["actions"], "'actions'"))
+        threads = tuple(tuple(checked_name(a, "an action", spaces=True) for a in array(t, "a thread"))
+                        for t in array(d["threads"], "'threads'"))
+        relations = []
+        for r in array(d.get("relations", []), "'relations'"):
+            fields(r, ("from", "relation", "to"))
+            relation = r["relation"]
+            if not isinstance(relation, str) or relation not in _RELATION_NAMES:
+                raise Invalid(f"unknown relation {shown(relation)} (known: {', '.join(_RELATION_NAMES)})")
+            source, target = (checked_name(r[k], repr(k), spaces=True) for k in ("from", "to"))
+            relations.append(FixedRelation(source, parse_relation(relation), target))
+        kind = d["kind"]
+        if kind not in _KINDS:
+            raise Invalid(f"'kind' must be one of {', '.join(_KINDS)}, got {shown(kind)}")
+        sid = checked_name(d["id"], "'id'")
+        return cls(id=sid, name=checked_name(d.get("name", sid), "'name'", spaces=True), actions=actions,
+                   threads=threads, kind=kind, relations=tuple(relations))
+
+
+_KINDS = ("unimanual", "bimanual", "multimanual")
+_RELATION_NAMES = tuple(r.value for r in Relation)
 
 
 @dataclass(frozen=True)
@@ -150,7 +168,7 @@ class TaskStructure:
         }
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "TaskStructure":
+    def from_dict(cls, d: Any) -> "TaskStructure":
         """Read a ``ttm-structure/1`` document (a closure is reduced again).
 
         Raises:
@@ -159,15 +177,31 @@ class TaskStructure:
         """
         if not isinstance(d, dict) or d.get("format") != STRUCTURE_FORMAT:
             got = d.get("format") if isinstance(d, dict) else type(d).__name__
-            raise InputError(f"not a {STRUCTURE_FORMAT} document (format: {got!r})")
+            raise InputError(f"not a {STRUCTURE_FORMAT} document (format: {shown(got)})")
+        item = "the document"
         try:
-            subtasks = tuple(Subtask.from_dict(s) for s in d["subtasks"])
-            edges = [(r["from"], r["to"]) for r in d.get("subtask_relations", ())]
-        except KeyError as e:
-            raise InputError(f"malformed {STRUCTURE_FORMAT} document: missing key {e}") from None
-        except (TypeError, ValueError, AttributeError) as e:
-            raise InputError(f"malformed {STRUCTURE_FORMAT} document: {e}") from None
+            fields(d, ("format", "subtasks"), ("subtask_relations", "left_out"))
+            subtasks = []
+            for k, sub in enumerate(array(d["subtasks"], "'subtasks'")):
+                item = f"subtask {k}"
+                subtasks.append(Subtask.from_dict(sub))
+            edges = []
+            for k, r in enumerate(array(d.get("subtask_relations", []), "'subtask_relations'")):
+                item = f"subtask relation {k}"
+                fields(r, ("from", "to"), ("relation",))
+                if r.get("relation", "before") != "before":
+                    raise Invalid(f"subtasks are related by 'before' only, got {shown(r['relation'])}")
+                edges.append((checked_name(r["from"], "'from'"), checked_name(r["to"], "'to'")))
+            left_out = []
+            for k, x in enumerate(array(d.get("left_out", []), "'left_out'")):
+                item = f"left-out action {k}"
+                fields(x, ("action", "reason"))
+                left_out.append((checked_name(x["action"], "'action'", spaces=True), checked_name(x["reason"], "'reason'", spaces=True)))
+        except Invalid as e:
+            raise InputError(f"{item}: {e}") from None
         ids = {s.id for s in subtasks}
+        if len(ids) < len(subtasks):
+            raise InputError(f"subtask ids repeat: {', '.join(sorted(s.id for s in subtasks))}")
         unknown = sorted({x for e in edges for x in e} - ids)
         if unknown:
             raise InputError(f"subtask_relations name unknown subtasks: {', '.join(map(str, unknown))}")
@@ -176,7 +210,7 @@ class TaskStructure:
         if not nx.is_directed_acyclic_graph(g):
             raise InputError(f"subtask_relations form a cycle: {' -> '.join(a for a, _ in nx.find_cycle(g))}")
         return cls(
-            subtasks=subtasks,
+            subtasks=tuple(subtasks),
             precedence=tuple(sorted(nx.transitive_reduction(g).edges)),
-            left_out=tuple((x["action"], x["reason"]) for x in d.get("left_out", ())),
+            left_out=tuple(left_out),
         )

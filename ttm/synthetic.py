@@ -48,9 +48,9 @@ import networkx as nx
 import numpy as np
 
 from ttm.allen import DEFAULT_MARGIN, Relation, parse_relation, relate
-from ttm.demonstration import Demonstration, Segment, action_name
+from ttm.demonstration import MAX_TIME, Demonstration, Segment, action_name
 from ttm.errors import InputError
-from ttm.files import read_json, write_atomic
+from ttm.files import array, at, fields, name as checked_name, number, read_json, shown, write_atomic
 from ttm.structure import FixedRelation, Subtask, TaskStructure, subtask_kind
 
 SPEC_FORMAT = "ttm-task-spec/1"
@@ -98,27 +98,23 @@ class TimeSpec:
             SpecError: for anything else, or times that are not finite, positive and ordered.
         """
         if isinstance(value, dict) and set(value) == {"choices"} and isinstance(value["choices"], list):
-            nums = _numbers(value["choices"], where)
+            nums = _times(value["choices"], where)
             if not nums:
                 raise SpecError(f"{where}: 'choices' is empty")
             if len(set(nums)) != len(nums):  # a repeat would count (and generate) the same variant twice
                 raise SpecError(f"{where}: 'choices' repeats a value: {value['choices']}")
             return cls(min(nums), max(nums), tuple(nums))
         if isinstance(value, list) and len(value) == 2:
-            low, high = _numbers(value, where)
+            low, high = _times(value, where)
             if high < low:
                 raise SpecError(f"{where}: range [{low}, {high}] ends before it starts")
             return cls(low, high)
-        raise SpecError(f"{where}: expected [low, high] or {{\"choices\": [...]}}, got {value!r}")
+        raise SpecError(f"{where}: expected [low, high] or {{\"choices\": [...]}}, got {shown(value)}")
 
 
-def _numbers(values: list, where: str) -> list[float]:
-    out = []
-    for v in values:
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-            raise SpecError(f"{where}: times must be finite numbers >= 0, got {v!r}")
-        out.append(float(v))
-    return out
+def _times(values: list, where: str) -> list[float]:
+    with at(where, SpecError):
+        return [float(number(v, "a time", 0, MAX_TIME)) for v in values]
 
 
 @dataclass(frozen=True)
@@ -248,66 +244,58 @@ def _named(items: Sequence[Any], name: str, missing: str) -> Any:
 def _parse_spec(d: Any) -> TaskSpec:
     if not isinstance(d, dict) or d.get("format") != SPEC_FORMAT:
         got = d.get("format") if isinstance(d, dict) else type(d).__name__
-        raise SpecError(f"not a {SPEC_FORMAT} document (format: {got!r})")
-    unknown = set(d) - SPEC_KEYS
-    if unknown:  # a misspelt "precedence" would otherwise give a task without any order
-        raise SpecError(f"unknown key(s) {', '.join(sorted(map(repr, unknown)))} (valid: {', '.join(sorted(SPEC_KEYS))})")
-    hands = _names(d.get("hands", ["left", "right"]), "hands")
-    subtasks = [_parse_subtask(s, i, hands) for i, s in enumerate(_list(_get(d, "subtasks", "spec"), "subtasks"))]
+        raise SpecError(f"not a {SPEC_FORMAT} document (format: {shown(got)})")
+    with at("spec", SpecError):  # a misspelt "precedence" would otherwise give a task without any order
+        fields(d, ("format", "name", "subtasks"), sorted(SPEC_KEYS - {"format", "name", "subtasks"}))
+    with at("spec", SpecError):
+        hands = _names(d.get("hands", ["left", "right"]))
+    with at("spec", SpecError):
+        subtasks = array(d["subtasks"], "'subtasks'")
+    subtasks = [_parse_subtask(s, i, hands) for i, s in enumerate(subtasks)]
     precedence = []
-    for j, p in enumerate(_list(d.get("precedence", []), "precedence")):
+    with at("spec", SpecError):
+        array(d.get("precedence", []), "'precedence'")
+    for j, p in enumerate(d.get("precedence", [])):
         pw = f"precedence {j}"
-        rel = _relation(_get(p, "relation", pw, "before"), pw)
+        with at(pw, SpecError):
+            fields(p, ("from", "to"), ("relation",))
+            source, target = (checked_name(p[key], repr(key)) for key in ("from", "to"))
+        rel = _relation(p.get("relation", "before"), pw)
         if rel is not Relation.BEFORE:
             raise SpecError(f"{pw}: subtasks are related by 'before' only, got {rel.value!r}")
-        precedence.append((_name(_get(p, "from", pw), f"{pw}: from"), _name(_get(p, "to", pw), f"{pw}: to")))
-    kwargs: dict[str, Any] = {k: _numbers([d[k]], k)[0] for k in ("clearance", "sync", "margin") if k in d}
+        precedence.append((source, target))
+    kwargs: dict[str, Any] = {k: _times([d[k]], k)[0] for k in ("clearance", "sync", "margin") if k in d}
     if "pause" in d:
         kwargs["pause"] = TimeSpec.from_json(d["pause"], "pause")
-    return TaskSpec(_name(_get(d, "name", "spec"), "name"), hands, tuple(subtasks), tuple(precedence), **kwargs)
+    with at("spec", SpecError):
+        name = checked_name(d["name"], "'name'")
+    return TaskSpec(name, hands, tuple(subtasks), tuple(precedence), **kwargs)
 
 
 def _parse_subtask(s: Any, i: int, hands: tuple[str, ...]) -> SubtaskSpec:
-    name = _name(_get(s, "name", f"subtask {i}"), f"subtask {i}: name")
+    with at(f"subtask {i}", SpecError):
+        fields(s, ("name", "actions"), ("constraints",))
+        name = checked_name(s["name"], "'name'")
     where = f"subtask {name!r}"
     actions = []
-    for j, a in enumerate(_list(_get(s, "actions", where), f"{where}: actions")):
-        aw = f"{where}, action {j}"
-        obj = _get(a, "object", aw, None)
-        actions.append(ActionSpec(
-            _name(_get(a, "verb", aw), f"{aw}: verb"),
-            None if obj is None else _name(obj, f"{aw}: object"),
-            _names(_get(a, "hands", aw, list(hands)), f"{aw}: hands"),
-            TimeSpec.from_json(_get(a, "duration", aw), aw),
-        ))
+    with at(where, SpecError):
+        array(s["actions"], "'actions'")
+        array(s.get("constraints", []), "'constraints'")
+    for j, a in enumerate(s["actions"]):
+        with at(f"{where}, action {j}", SpecError):
+            fields(a, ("verb", "duration"), ("object", "hands"))
+            obj = a.get("object")
+            verb, obj = checked_name(a["verb"], "'verb'"), None if obj is None else checked_name(obj, "'object'")
+            action_hands = _names(a.get("hands", list(hands)))
+        actions.append(ActionSpec(verb, obj, action_hands, TimeSpec.from_json(a["duration"], f"{where}, action {j}")))
     constraints = []
-    for j, c in enumerate(_list(_get(s, "constraints", where, []), f"{where}: constraints")):
+    for j, c in enumerate(s.get("constraints", [])):
         cw = f"{where}, constraint {j}"
-        source, target = (_get(c, key, cw) for key in ("from", "to"))
-        if not (isinstance(source, str) and isinstance(target, str)):
-            raise SpecError(f"{cw}: 'from' and 'to' must be action names, got {source!r} and {target!r}")
-        constraints.append(FixedRelation(source, _relation(_get(c, "relation", cw), cw), target))
+        with at(cw, SpecError):
+            fields(c, ("from", "relation", "to"))
+            source, target = (checked_name(c[key], repr(key), spaces=True) for key in ("from", "to"))
+        constraints.append(FixedRelation(source, _relation(c["relation"], cw), target))
     return SubtaskSpec(name, tuple(actions), tuple(constraints))
-
-
-_REQUIRED = object()
-
-
-def _get(d: Any, key: str, where: str, default: Any = _REQUIRED) -> Any:
-    """``d[key]`` of the JSON object ``d`` (``default`` when it is absent and one is given)."""
-    if not isinstance(d, dict):
-        raise SpecError(f"{where}: expected an object, got {d!r}")
-    if key in d:
-        return d[key]
-    if default is _REQUIRED:
-        raise SpecError(f"{where}: missing {key!r}")
-    return default
-
-
-def _list(value: Any, where: str) -> list:
-    if not isinstance(value, list):
-        raise SpecError(f"{where} must be a list, got {value!r}")
-    return value
 
 
 def _relation(value: Any, where: str) -> Relation:
@@ -319,16 +307,8 @@ def _relation(value: Any, where: str) -> Relation:
         raise SpecError(f"{where}: {e}") from None
 
 
-def _name(value: Any, where: str) -> str:
-    if not isinstance(value, str) or not value.strip() or " " in value.strip():
-        raise SpecError(f"{where} must be a name without spaces, got {value!r}")
-    return value.strip()
-
-
-def _names(value: Any, where: str) -> tuple[str, ...]:
-    if not isinstance(value, list):
-        raise SpecError(f"{where} must be a list of names, got {value!r}")
-    return tuple(_name(v, where) for v in value)
+def _names(value: Any) -> tuple[str, ...]:
+    return tuple(checked_name(v, "a hand") for v in array(value, "'hands'"))
 
 
 def load_spec(path: str | pathlib.Path) -> TaskSpec:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import io
 import json
+import os
 import pathlib
 import sys
 import time
@@ -22,7 +23,7 @@ from tasks.cli import UsageError
 from tasks.commands.infer import add_inference_flags, inference_params
 from ttm.allen import DEFAULT_MARGIN
 from ttm.evaluation import METHODS, Evaluation, Noise, check_noise, evaluate, load_dataset
-from ttm.files import write_atomic
+from ttm.files import check_output, write_atomic
 from ttm.inference import InferenceParams
 
 SHIPPED = ("motor_disassembly", "muesli")
@@ -112,11 +113,11 @@ def checked_options(args: argparse.Namespace) -> tuple[Noise, dict[str, float]]:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
     if args.plot and pathlib.Path(args.plot).suffix.lower() != ".png":
         raise UsageError(f"--plot {args.plot}: the figure is written as PNG; name a .png file")
-    for flag, out in (("--plot", args.plot), ("--json", args.json)):
-        if out and pathlib.Path(out).is_dir():
-            raise UsageError(f"{flag} {out}: is a folder; name the file to write")
-        if out and not pathlib.Path(out).resolve().parent.is_dir():
-            raise UsageError(f"{flag} {out}: the folder does not exist")
+    outputs = [(flag, out) for flag, out in (("--plot", args.plot), ("--json", args.json)) if out]
+    for flag, out in outputs:  # before the evaluation runs, not after it
+        check_output(out, flag, [d for d in args.datasets if d not in SHIPPED])
+    if len(outputs) == 2 and os.path.realpath(args.plot) == os.path.realpath(args.json):
+        raise UsageError(f"--json {args.json}: is also the --plot file; name two files")
     noise = Noise.parse(args.noise)
     params = inference_params(args)
     InferenceParams(**params)  # bad values fail now, not in a worker

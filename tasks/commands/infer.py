@@ -7,7 +7,7 @@ import argparse
 import dataclasses
 import json
 
-from ttm.files import write_atomic
+from ttm.files import check_output, write_output
 from ttm.inference import InferenceParams, explain, infer
 from ttm.model import TemporalTaskModel
 from ttm.render import structure_dot, structure_text
@@ -21,7 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description=__doc__.split(":", 1)[1].strip())
     p.add_argument("model", metavar="MODEL.json")
     p.add_argument("--format", choices=("text", "json", "dot"), default="text")
-    p.add_argument("-o", "--output", metavar="FILE", help="write here (atomically) instead of stdout")
+    p.add_argument("-o", "--output", metavar="FILE", help="write here (atomically) instead of stdout (-)")
     p.add_argument("--closure", action="store_true", help="list every implied subtask relation, not the reduction")
     p.add_argument("--explain", nargs=2, metavar="ACTION",
                    help='why two actions are related as they are, step by step (e.g. --explain "pour milk" "cut banana")')
@@ -45,12 +45,11 @@ def run(args: argparse.Namespace) -> int:
     params = inference_params(args)
     if args.explain and (args.format != "text" or args.closure):
         raise UsageError("--explain prints text; --format and --closure apply to the structure")
+    output = args.output or "-"
+    check_output(output, "-o", [args.model], stdout=True)
     model = TemporalTaskModel.load(args.model)
     text = explain(model, *args.explain, **params) if args.explain else _render(infer(model, **params), args)
-    if args.output:
-        write_atomic(args.output, text)
-    else:
-        print(text, end="")
+    write_output(output, text)
     return 0
 
 

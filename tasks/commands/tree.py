@@ -13,6 +13,7 @@ import argparse
 from bt_nodes import display
 from bt_nodes.ticklog import read_tick_log, record_at
 from tasks.cli import UsageError
+from ttm.files import check_output
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -41,7 +42,8 @@ def run_show(args: argparse.Namespace) -> int:
 
 def run_render(args: argparse.Namespace) -> int:
     if not args.output.lower().endswith((".dot", ".svg", ".png")):
-        raise UsageError(f"{args.output}: unknown format (use .dot, .svg or .png)")
+        raise UsageError(f"-o {args.output}: unknown format (use .dot, .svg or .png)")
+    check_output(args.output, "-o", [args.log])
     record = _record(args)
     try:
         display.render(record, args.output)

@@ -96,7 +96,7 @@ def test_dot_output_is_valid_graphviz(tmp_path):
 
 def test_output_into_a_missing_folder_names_the_output(tmp_path):
     r = run_cli("learn", DEMOS, "-o", str(tmp_path / "no" / "m.json"))
-    assert r.returncode == 2 and f"{tmp_path / 'no' / 'm.json'}: No such file or directory" in r.stderr
+    assert r.returncode == 2 and f"-o {tmp_path / 'no' / 'm.json'}: the folder {tmp_path / 'no'} does not exist" in r.stderr
     assert ".tmp" not in r.stderr
 
 
@@ -138,7 +138,7 @@ def test_warnings_are_one_line(tmp_path):
     (["--bimacs", "--fps", "0"], "--fps must be a positive number"),
     (["--bimacs", "--fps", "nan"], "--fps must be a positive number"),
     (["--weight", "inf"], "--weight must be a finite number"),
-    (["--margin", "-1"], "--margin must be a finite number"),
+    (["--margin", "-1"], "--margin must be a number of seconds >= 0 and <= 60"),
 ])
 def test_bad_flags_are_named(tmp_path, flags, message):
     r = run_cli("learn", DEMOS, "-o", str(tmp_path / "m.json"), *flags)

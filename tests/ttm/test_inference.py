@@ -144,7 +144,7 @@ def test_split_along_a_shared_hold_recurses_into_each_part():
 
 @pytest.mark.parametrize("doc, message", [
     ([], "not a ttm-structure/1"),
-    ({"format": "ttm-structure/1", "subtasks": [{"id": "S1"}]}, "malformed"),
+    ({"format": "ttm-structure/1", "subtasks": [{"id": "S1"}]}, "subtask 0: missing key 'actions'"),
     ({"format": "ttm-structure/1", "subtasks": [], "subtask_relations": [{"from": "S1", "to": "S2"}]}, "unknown subtasks: S1, S2"),
 ])
 def test_bad_structure_documents(doc, message):

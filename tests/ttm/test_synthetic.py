@@ -187,16 +187,16 @@ def test_one_hand_cannot_do_two_concurrent_threads():
         (lambda d: d["subtasks"][0]["actions"][0].update(duration=[3, 1]), "ends before it starts"),
         (lambda d: d.update(precedence=[{"from": "pour", "relation": "meets", "to": "clear"}]), "'before' only"),
         (lambda d: d.update(sync=0.5), "sync < margin < clearance"),
-        (lambda d: d.update(hands="left"), "hands must be a list"),
-        (lambda d: d["subtasks"][0]["actions"][0].update(verb="pick up"), "verb must be a name"),
+        (lambda d: d.update(hands="left"), "spec: 'hands' must be an array"),
+        (lambda d: d["subtasks"][0]["actions"][0].update(verb="pick up"), "'verb' must be a name without spaces"),
         (lambda d: d["subtasks"].append(copy.deepcopy(d["subtasks"][0])), "duplicate subtask"),
-        (lambda d: d["subtasks"][0]["actions"][1].pop("duration"), "subtask 'pour', action 1: missing 'duration'"),
-        (lambda d: d["subtasks"][1]["constraints"][0].pop("relation"), "subtask 'clear', constraint 0: missing 'relation'"),
-        (lambda d: d["subtasks"][1]["constraints"][0].update({"from": 3}), "constraint 0: 'from' and 'to' must be action names"),
-        (lambda d: d["subtasks"][1].update(actions={}), "subtask 'clear': actions must be a list"),
+        (lambda d: d["subtasks"][0]["actions"][1].pop("duration"), "subtask 'pour', action 1: missing key 'duration'"),
+        (lambda d: d["subtasks"][1]["constraints"][0].pop("relation"), "subtask 'clear', constraint 0: missing key 'relation'"),
+        (lambda d: d["subtasks"][1]["constraints"][0].update({"from": 3}), "constraint 0: 'from' must be a non-empty name, got 3"),
+        (lambda d: d["subtasks"][1].update(actions={}), "subtask 'clear': 'actions' must be an array"),
         (lambda d: d.update(precedence=["pour before clear"]), "precedence 0: expected an object"),
-        (lambda d: d.update(name=7), "name must be a name"),
-        (lambda d: d.update(clearance="1"), "clearance: times must be finite numbers"),
+        (lambda d: d.update(name=7), "spec: 'name' must be a non-empty name, got 7"),
+        (lambda d: d.update(clearance="1"), "clearance: a time must be a number, got '1'"),
         (lambda d: d["subtasks"][1]["actions"][0].update(duration={"choices": [1, 2, 1]}), "repeats a value"),
     ],
 )
@@ -328,5 +328,5 @@ def test_unknown_spec_keys_are_errors():
 
     d = {"format": "ttm-task-spec/1", "name": "x", "subtasks": [{"name": "a", "actions": [{"verb": "lift", "object": "o", "duration": [1, 2]}]}],
          "before": [{"from": "a", "to": "a"}]}
-    with pytest.raises(SpecError, match="unknown key\\(s\\) 'before'"):
+    with pytest.raises(SpecError, match="unknown key 'before' \\(known: format, name, subtasks, clearance"):
         TaskSpec.from_dict(d)
