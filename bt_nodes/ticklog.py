@@ -39,6 +39,7 @@ from py_trees.common import Status
 
 from bt_nodes.selector import AdmissibleSubtaskSelector
 from ttm.errors import InputError
+from ttm.files import at, name as checked_name, parse_json, read_text, shown
 
 COLOURS = {
     "selector": "#00FFFF",
@@ -199,19 +200,21 @@ _SUBTASK_RECORDS = (("done", list), ("deferred", dict), ("attempts", dict), ("fa
 
 
 def _check_node(i: str, node: typing.Any, behaviours: dict[str, typing.Any], where: str) -> None:
-    what = f"{where}: behaviour {i!r}"
+    what = f"{where}: behaviour {shown(i)}"
     if not isinstance(node, dict) or not all(k in node for k in ("id", "name", "status")):
         raise InputError(f"{what} needs 'id', 'name' and 'status'")
-    if not isinstance(node["name"], str) or not isinstance(node.get("message", ""), str):
-        raise InputError(f"{what}: 'name' and 'message' must be strings")
+    with at(what):
+        checked_name(node["name"], "'name'", spaces=True)  # no control characters: they would forge lines
+    if not isinstance(node.get("message", ""), str):
+        raise InputError(f"{what}: 'message' must be a string")
     if not isinstance(node["status"], str) or node["status"] not in {s.value for s in Status}:
-        raise InputError(f"{what} has an unknown status {node['status']!r}")
+        raise InputError(f"{what} has an unknown status {shown(node['status'])}")
     children = node.get("children", [])
     if not isinstance(children, list) or not all(isinstance(c, str) for c in children):
         raise InputError(f"{what}: 'children' must be a list of behaviour ids")
     for child in children:
         if child not in behaviours:
-            raise InputError(f"{what} has an unknown child {child!r}")
+            raise InputError(f"{what} has an unknown child {shown(child)}")
     data = node.get("data", {})
     if not isinstance(data, dict) or not isinstance(data.get("Feedback", ""), str):
         raise InputError(f"{what}: 'data' must be an object (with a string 'Feedback')")
@@ -253,18 +256,12 @@ def read_tick_log(path: str | os.PathLike) -> list[dict[str, typing.Any]]:
         InputError: naming the file and line of a missing, empty or malformed log.
     """
     p = pathlib.Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(f"{p}: cannot read the tick log: {getattr(e, 'strerror', None) or e}") from None
+    text = read_text(p, "the tick log")
     records = []
     for n, line in enumerate(io.StringIO(text), start=1):
         if not line.strip():
             continue
-        try:
-            record = json.loads(line)
-        except json.JSONDecodeError as e:
-            raise InputError(f"{p}: line {n}: malformed JSON: {e.msg}") from None
+        record = parse_json(line, f"{p}: line {n}")
         records.append(_check_record(record, f"{p}: line {n}"))
     if not records:
         raise InputError(f"{p}: empty tick log")

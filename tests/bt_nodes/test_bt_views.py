@@ -117,7 +117,7 @@ def _one_node(**node) -> str:
         ('{"tick": 0}\n', "line 1: missing or invalid 'root'"),
         ('[1, 2]\n', "line 1: expected a JSON object, got list"),
         (_one_node(children=["1"]), "line 1: behaviour '1' appears twice in the tree"),
-        (_one_node(name=5), "line 1: behaviour '1': 'name' and 'message' must be strings"),
+        (_one_node(name=5), "line 1: behaviour '1': 'name' must be a non-empty name, got 5"),
         (_one_node(status=["RUNNING"]), "line 1: behaviour '1' has an unknown status"),
         (_one_node(children="2"), "line 1: behaviour '1': 'children' must be a list"),
         (_one_node(data={"Subtasks": {"done": []}}), "line 1: behaviour '1': 'data.Subtasks' needs done, deferred"),
