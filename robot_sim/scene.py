@@ -20,15 +20,18 @@ support's frame, with an optional yaw in degrees) says otherwise. Objects are bo
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import os
 import random
 from dataclasses import dataclass
 from typing import Any
 
+from robot_sim.jsonfile import Invalid, number, read_json, shown
+
 #: Overlaps smaller than this (metres) are contact, not interpenetration.
 OVERLAP_TOLERANCE = 1e-3
+#: Lengths and positions lie within +-1 km: far beyond a robot's table, and exact in the physics.
+MAX_COORDINATE = 1000.0
 #: Names the world uses for its own bodies.
 RESERVED_NAMES = frozenset({"world", "table", "box", "floor"})
 
@@ -185,16 +188,7 @@ def load_scene(path: str | os.PathLike) -> Scene:
         SceneError: for unreadable JSON, missing or wrong fields, an unknown ``on`` target, overlapping objects.
     """
     source = os.fspath(path)
-    try:
-        with open(source, encoding="utf-8") as f:
-            doc = json.load(f)
-    except OSError as e:
-        raise SceneError(f"{source}: cannot read scene: {e.strerror or e}") from None
-    except UnicodeDecodeError as e:
-        raise SceneError(f"{source}: cannot read scene: not UTF-8 text ({e.reason} at byte {e.start})") from None
-    except json.JSONDecodeError as e:
-        raise SceneError(f"{source}: not JSON: {e.msg} at line {e.lineno} column {e.colno}") from None
-    return scene_from_dict(doc, source)
+    return scene_from_dict(read_json(source, "scene", SceneError), source)
 
 
 def scene_from_dict(doc: Any, source: str = "<scene>") -> Scene:
@@ -289,21 +283,20 @@ def _rects_overlap(a, b) -> bool:
 
 def _numbers(value: Any, n: int | tuple[int, ...], where: str, positive: bool = False) -> tuple[float, ...]:
     counts = (n,) if isinstance(n, int) else n
-    if (
-        not isinstance(value, list)
-        or len(value) not in counts
-        or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
-    ):
-        raise SceneError(f"{where} must be a list of {' or '.join(map(str, counts))} numbers, got {value!r}")
-    if positive and any(v <= 0 for v in value):
-        raise SceneError(f"{where} must be positive, got {value!r}")
-    return tuple(float(v) for v in value)
+    if not isinstance(value, list) or len(value) not in counts:
+        raise SceneError(f"{where} must be a list of {' or '.join(map(str, counts))} numbers, got {shown(value)}")
+    try:
+        return tuple(number(v, "every value", 0, MAX_COORDINATE, above=True) if positive else
+                     number(v, "every value", -MAX_COORDINATE, MAX_COORDINATE) for v in value)
+    except Invalid as e:
+        raise SceneError(f"{where}: {e}") from None
 
 
 def _number(value: Any, where: str) -> float:
-    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value) or value <= 0:
-        raise SceneError(f"{where} must be a positive number, got {value!r}")
-    return float(value)
+    try:
+        return number(value, "it", 0, MAX_COORDINATE, above=True)
+    except Invalid as e:
+        raise SceneError(f"{where}: {e}") from None
 
 
 def _colour(value: Any, where: str) -> tuple[float, float, float, float]:

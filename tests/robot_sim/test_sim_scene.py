@@ -33,7 +33,7 @@ def _write(tmp_path, doc) -> str:
         (lambda d: d["objects"][2].update(pose=[0.47, 0.02]), ["'rusk' and 'cereal_bars' overlap"]),
         (lambda d: d["objects"][0].update(on="soy_milk", pose=None) or d["objects"][0].pop("pose"), ["'rusk'", "cycle"]),
         (lambda d: d["objects"][2].pop("size"), ["objects[2] 'cereal_bars'", "'size' is missing"]),
-        (lambda d: d["objects"][2].update(size=[0.1, -0.1, 0.03]), ["'cereal_bars'", "'size' must be positive"]),
+        (lambda d: d["objects"][2].update(size=[0.1, -0.1, 0.03]), ["'cereal_bars'", "'size': every value must be a number > 0"]),
         (lambda d: d["objects"][2].update(pose=[2.0, 0.0]), ["'cereal_bars'", "off the table"]),
         (lambda d: d["objects"][2].update(colour="blue"), ["'cereal_bars'", "'colour'"]),
         (lambda d: d["objects"][2].update(pose=[0.36, -0.42]), ["'cereal_bars' overlaps the box"]),
