@@ -22,6 +22,7 @@ from bt_nodes.ticklog import TickLogVisitor
 from robot_sim.robot import Robot
 from robot_sim.scene import Scene
 from robot_sim.world import World
+from tasks.cleanup.doable import doable
 from tasks.cleanup.skills import SkillEvent, skill_library
 from ttm.demonstration import Demonstration, split_action
 from ttm.inference import infer
@@ -167,6 +168,7 @@ def run_mission(
     on_tick: typing.Callable[[Robot], None] | None = None,
     on_tree_change: typing.Callable[[py_trees.behaviour.Behaviour], None] | None = None,
     max_sim_time: float = MAX_SIM_TIME,
+    skip_missing: bool = False,
 ) -> MissionResult:
     """Learn, infer, build the behaviour tree and tick it until it ends or ``max_sim_time`` passes.
 
@@ -178,15 +180,22 @@ def run_mission(
         on_tick: called after every tick (recording, a viewer, a test's ground-truth monitor).
         on_tree_change: called with the root whenever some node's status changed.
         max_sim_time: simulated seconds before the mission is given up.
+        skip_missing: leave out the subtasks of objects the scene lacks instead of failing.
 
     Raises:
         bt_nodes.MissingSkillError: when the demonstrations contain actions other than lift and drop.
+        tasks.cleanup.doable.MissingObjects: when they handle objects the scene lacks (and not ``skip_missing``).
+        tasks.cleanup.doable.NothingToDo: when they give nothing to do in this scene.
     """
     wall = time.perf_counter()
-    structure = learn(demonstrations)
+    learned = learn(demonstrations)
     robot = robot or Robot(World(scene))
     events: list[SkillEvent] = []
-    root = build_tree(structure, skill_library(robot, events), name="clean up")
+    library = skill_library(robot, events)
+    root = build_tree(learned, library, name="clean up")  # first: a missing skill is the more precise error
+    structure = doable(learned, scene.names, skip_missing)
+    if structure is not learned:
+        root = build_tree(structure, library, name="clean up")
     tree = py_trees.trees.BehaviourTree(root)
     log = TickLogVisitor(tree_log) if tree_log else None
     if log:

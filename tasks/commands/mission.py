@@ -1,5 +1,5 @@
 """``ttm mission cleanup [--scene FILE] [--demos PATH...] [--seed N] [--record out.mp4|out.gif|DIR]
-[--tree-log run.jsonl] [--viewer] [--json]``: run the clean-up mission on the simulated robot.
+[--tree-log run.jsonl] [--viewer] [--json] [--skip-missing]``: run the clean-up mission on the simulated robot.
 
 Learns the temporal task model from the demonstrations (default: the 9 synthetic and the human one, which
 weighs 9), infers the constraints, builds the behaviour tree and runs it on the MuJoCo robot, headless.
@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 import time
 
 from tasks.cli import UsageError
@@ -31,6 +30,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--tree-log", metavar="run.jsonl", help="write the behaviour tree's tick log (JSON lines)")
     p.add_argument("--viewer", action="store_true", help="watch in MuJoCo's passive viewer (needs a display)")
     p.add_argument("--json", action="store_true", help="print one JSON document instead of trees and a summary")
+    p.add_argument("--skip-missing", action="store_true",
+                   help="leave out the subtasks of objects the scene lacks (default: refuse such demonstrations)")
     p.set_defaults(run=run)
 
 
@@ -73,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
     from robot_sim.scene import SceneError, load_scene
     from robot_sim.world import World
     from tasks.cleanup import DEMONSTRATIONS, SCENE
+    from tasks.cleanup.doable import MissingObjects, NothingToDo
     from tasks.cleanup.mission import jitter, run_mission
     from tasks.cleanup.record import Recorder
     from ttm.demonstration import load_demonstrations
@@ -87,10 +89,6 @@ def run(args: argparse.Namespace) -> int:
         robot = Robot(World(scene))  # building the world checks the object names against the robot's
     except SceneError as e:
         raise InputError(str(e)) from None
-    absent = sorted({seg.object for d in demos for track in d.tracks.values() for seg in track if seg.object} - set(scene.names))
-    if absent:  # the robot will simply not see them; most likely demonstrations of another scene
-        print(f"ttm mission: warning: the demonstrations handle objects the scene does not have: {', '.join(absent)}",
-              file=sys.stderr)
     callbacks = [recorder] if recorder else []
     viewer = None
     if args.viewer:
@@ -106,9 +104,11 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         result = run_mission(scene, demos, robot=robot, tree_log=args.tree_log, on_tick=on_tick if callbacks else None,
-                             on_tree_change=None if args.json else on_tree_change)
+                             on_tree_change=None if args.json else on_tree_change, skip_missing=args.skip_missing)
     except TreeBuildError as e:
         raise InputError(f"{', '.join(map(str, args.demos or [DEMONSTRATIONS]))}: {e}") from None
+    except (MissingObjects, NothingToDo) as e:  # name both: either may be the wrong one
+        raise InputError(f"{', '.join(map(str, args.demos or [DEMONSTRATIONS]))} in {args.scene or SCENE}: {e}") from None
     finally:
         if viewer is not None:
             _close(viewer)

@@ -100,11 +100,16 @@ def test_record_mp4(tmp_path, capsys):
     assert frames[0].std() > 10  # a rendered scene, not a blank image
 
 
-def test_demonstrations_of_another_scene_get_a_warning_naming_the_absent_objects(capsys):
+def test_demonstrations_of_another_scene_are_refused_naming_the_absent_objects(capsys):
     five = str(SCENE.parent / "examples" / "five_objects" / "scene.json")
-    assert main(["mission", "cleanup", "--scene", five, "--json"]) == 1  # the robot never sees them: deadlock
+    assert main(["mission", "cleanup", "--scene", five, "--json"]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and five in err
+    assert "the demonstrations handle objects the scene does not have: cereal_bars, rusk, soy_milk" in err
+    # --skip-missing leaves out every subtask here, which leaves nothing to do
+    assert main(["mission", "cleanup", "--scene", five, "--json", "--skip-missing"]) == 2
     err = capsys.readouterr().err
-    assert err == "ttm mission: warning: the demonstrations handle objects the scene does not have: cereal_bars, rusk, soy_milk\n"
+    assert err.count("\n") == 1 and "the demonstrations give nothing to do in this scene" in err
 
 
 def test_actions_the_robot_cannot_do_name_the_demonstrations(tmp_path, capsys):
