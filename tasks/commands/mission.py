@@ -79,7 +79,10 @@ def run(args: argparse.Namespace) -> int:
     from tasks.cleanup.record import Recorder
     from ttm.demonstration import load_demonstrations
     from ttm.errors import InputError
+    from ttm.files import check_output
 
+    if args.tree_log:  # refused before the run, not after it
+        check_output(args.tree_log, "--tree-log", [args.scene or SCENE, *(args.demos or [DEMONSTRATIONS])])
     demos = [d for path in (args.demos or [DEMONSTRATIONS]) for d in load_demonstrations(path)]
     if not demos:
         raise UsageError(f"--demos {' '.join(args.demos)}: no demonstrations found")
