@@ -1,7 +1,7 @@
 """Head-camera perception: an object is seen when enough of its image is unoccluded.
 
-Points are sampled on the faces of the object's box that face the camera; a ray (``mj_multiRay``) from the
-camera to each point shows whether something else is in front of it. Each point stands for its share of the
+Points are sampled on the object's surface (the six faces of a box; the side and the caps of a cylinder); a
+ray (``mj_multiRay``) from the camera to each point that faces it shows whether something else is in front of it. Each point stands for its share of the
 object's projected area, so the visible fraction is the fraction of the object's image a pose estimator
 would get. The robot's own geoms (group 1) are left out of the rays: an arm passing by does not hide anything.
 """
@@ -20,6 +20,8 @@ ROBOT_GROUP = 1
 MIN_VISIBLE_FRACTION = 0.3
 #: Sample points per face and direction (a 6 x 6 grid per face).
 SAMPLES_PER_SIDE = 6
+#: The geom types of objects, by the scene's shape names.
+_SHAPES = {int(mujoco.mjtGeom.mjGEOM_BOX): "box", int(mujoco.mjtGeom.mjGEOM_CYLINDER): "cylinder"}
 
 
 @dataclass(frozen=True)
@@ -31,8 +33,9 @@ class Observation:
         visible_fraction: share of its image that is unoccluded (0..1).
         visible: whether that reaches the threshold.
         position: its centre, only when visible.
-        yaw: its rotation about z (rad), only when visible.
-        size: its full extents (x, y, z), only when visible.
+        yaw: its rotation about z (rad), only when visible; 0 for a cylinder (it looks the same at every yaw).
+        size: its full extents (x, y, z), only when visible (a cylinder: diameter, diameter, height).
+        shape: ``box`` or ``cylinder``, only when visible.
     """
 
     name: str
@@ -41,6 +44,7 @@ class Observation:
     position: np.ndarray | None = None
     yaw: float | None = None
     size: np.ndarray | None = None
+    shape: str | None = None
 
 
 def _face_samples(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -59,6 +63,26 @@ def _face_samples(n: int) -> tuple[np.ndarray, np.ndarray]:
             points.append(p)
             normals.append(nrm)
     return np.concatenate(points), np.concatenate(normals)
+
+
+def _cylinder_samples(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Unit-cylinder (radius 1, z in -1..1) sample points, outward normals and which of them lie on the side.
+
+    The side gets ``4n`` columns of ``n`` points; each cap ``n`` rings of ``4n`` points, spaced to equal areas.
+    """
+    around = (np.arange(4 * n) + 0.5) / (4 * n) * 2 * np.pi
+    z = (np.arange(n) + 0.5) / n * 2 - 1
+    a, h = (g.ravel() for g in np.meshgrid(around, z))
+    side = np.stack([np.cos(a), np.sin(a), h], axis=1)
+    side_n = np.stack([np.cos(a), np.sin(a), np.zeros_like(a)], axis=1)
+    r = np.sqrt((np.arange(n) + 0.5) / n)  # equal-area rings
+    ra, rr = (g.ravel() for g in np.meshgrid(around, r))
+    caps, caps_n = [], []
+    for sign in (-1.0, 1.0):
+        caps.append(np.stack([rr * np.cos(ra), rr * np.sin(ra), np.full_like(ra, sign)], axis=1))
+        caps_n.append(np.tile([0.0, 0.0, sign], (ra.size, 1)))
+    on_side = np.r_[np.ones(len(side), bool), np.zeros(2 * len(ra), bool)]
+    return np.concatenate([side, *caps]), np.concatenate([side_n, *caps_n]), on_side
 
 
 class HeadCamera:
@@ -84,6 +108,7 @@ class HeadCamera:
             raise KeyError(f"no camera {camera!r} in the model")
         self.min_visible_fraction = min_visible_fraction
         self._unit_points, self._unit_normals = _face_samples(samples_per_side)
+        self._cyl_points, self._cyl_normals, self._cyl_side = _cylinder_samples(samples_per_side)
         self._geomgroup = np.ones(6, dtype=np.uint8)
         self._geomgroup[ROBOT_GROUP] = 0
         self._half_fovy = math.radians(model.cam_fovy[self.camera]) / 2
@@ -94,27 +119,38 @@ class HeadCamera:
         if not isinstance(name, str):
             raise KeyError(f"object names are strings, got {name!r}")
         body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
-        if body < 0 or self.model.body_geomnum[body] != 1 or self.model.geom_type[self.model.body_geomadr[body]] != mujoco.mjtGeom.mjGEOM_BOX:
-            raise KeyError(f"no box-shaped object {name!r} in the world")
+        if body < 0 or self.model.body_geomnum[body] != 1 or self.model.geom_type[self.model.body_geomadr[body]] not in _SHAPES:
+            raise KeyError(f"no object {name!r} in the world")
         return int(self.model.body_geomadr[body])
 
     def visible_fraction(self, data: mujoco.MjData, name: str) -> float:
         """The share of object ``name``'s image (projected area) that no other geom hides from the camera."""
         return self._visible_fraction(data, self._geom(name))
 
-    def _visible_fraction(self, data: mujoco.MjData, geom: int) -> float:
+    def _surface(self, geom: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Sample points and normals (in the geom's frame) and the surface area each stands for."""
+        if self.model.geom_type[geom] == mujoco.mjtGeom.mjGEOM_CYLINDER:
+            r, h = self.model.geom_size[geom][:2]
+            n_side, n_cap = self._cyl_side.sum(), (~self._cyl_side).sum()
+            area = np.where(self._cyl_side, 2 * np.pi * r * 2 * h / n_side, 2 * np.pi * r * r / n_cap)
+            return self._cyl_points * [r, r, h], self._cyl_normals, area
         half = self.model.geom_size[geom]
+        # each sample stands for an equal part of its face
+        area = np.repeat([half[1] * half[2], half[1] * half[2], half[0] * half[2], half[0] * half[2], half[0] * half[1], half[0] * half[1]],
+                         len(self._unit_points) // 6)
+        return self._unit_points * half, self._unit_normals, area
+
+    def _visible_fraction(self, data: mujoco.MjData, geom: int) -> float:
+        local, local_normals, area = self._surface(geom)
         rot = data.geom_xmat[geom].reshape(3, 3)
-        points = data.geom_xpos[geom] + (self._unit_points * half) @ rot.T
-        normals = self._unit_normals @ rot.T
+        points = data.geom_xpos[geom] + local @ rot.T
+        normals = local_normals @ rot.T
         cam = data.cam_xpos[self.camera]
         to_cam = cam - points
         dist = np.linalg.norm(to_cam, axis=1)
         cos = np.einsum("ij,ij->i", normals, to_cam) / dist
-        # each sample stands for an equal part of its face: weight by face area and foreshortening
-        face_area = np.repeat([half[1] * half[2], half[1] * half[2], half[0] * half[2], half[0] * half[2], half[0] * half[1], half[0] * half[1]],
-                              len(points) // 6)
-        weight = np.where(cos > 0, face_area * cos / dist**2, 0.0)
+        # weight by area and foreshortening
+        weight = np.where(cos > 0, area * cos / dist**2, 0.0)
         total = weight.sum()
         if total <= 0:
             return 0.0
@@ -149,11 +185,14 @@ class HeadCamera:
         if fraction < self.min_visible_fraction:
             return Observation(name, fraction, False)
         rot = data.geom_xmat[geom].reshape(3, 3)
+        shape = _SHAPES[int(self.model.geom_type[geom])]
+        size = self.model.geom_size[geom]
         return Observation(
             name,
             fraction,
             True,
             position=data.geom_xpos[geom].copy(),
-            yaw=math.atan2(rot[1, 0], rot[0, 0]),
-            size=2 * self.model.geom_size[geom].copy(),
+            yaw=0.0 if shape == "cylinder" else math.atan2(rot[1, 0], rot[0, 0]),
+            size=2 * (np.array([size[0], size[0], size[1]]) if shape == "cylinder" else size.copy()),
+            shape=shape,
         )

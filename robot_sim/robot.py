@@ -16,6 +16,8 @@ from robot_sim.world import World
 CONTROL_RATE = 50.0
 #: A contact normal within 45 degrees of vertical means one body lies on the other.
 ON_TOP_COS = 0.7
+#: Objects whose centre lies within this horizontal distance (m) count as obstacles of a lift.
+NEIGHBOURHOOD = 0.25
 
 
 @dataclass(frozen=True)
@@ -75,6 +77,24 @@ class Robot:
             return self.camera.observe(self.data, name)
         except KeyError:
             return Observation(name, 0.0, False)
+
+    def mass_of(self, name: str) -> float:
+        """The mass (kg) of object ``name`` from the robot's object models (what a pose estimator matches the
+        camera's view against), 0 for an unknown name."""
+        body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
+        return float(self.model.body_mass[body]) if body >= 0 else 0.0
+
+    def obstacle_top(self, position: np.ndarray, exclude: str = "", radius: float = NEIGHBOURHOOD) -> float:
+        """The highest top (z) of what the camera sees within ``radius`` of ``position`` (not ``exclude``),
+        the table's height when nothing is there."""
+        top = self.world.scene.table.height
+        for name in self.world.scene.names:
+            if name == exclude or self.holder(name) is not None:
+                continue
+            obs = self.look(name)
+            if obs.visible and np.linalg.norm(obs.position[:2] - position[:2]) < radius:
+                top = max(top, float(obs.position[2] + obs.size[2] / 2))
+        return top
 
     def _geom(self, name: str) -> int:
         return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, name)

@@ -14,7 +14,10 @@ A scene is data (JSON) so that users can write their own. Every error names the 
 
 Sizes are full extents in metres along the object's own x, y, z; ``pose`` is ``[x, y]`` or ``[x, y, yaw_deg]`` on
 the table; ``"on": other`` stacks the object on another one, centred unless ``offset: [dx, dy]`` (in the
-support's frame, with an optional yaw in degrees) says otherwise. Objects are boxes; the robot grasps them across their y extent from above.
+support's frame, with an optional yaw in degrees) says otherwise. ``"shape"`` is ``"box"`` (the default) or
+``"cylinder"``: an upright cylinder whose ``size`` is ``[diameter, diameter, height]``. Yaw may be any angle.
+The robot grasps objects from above, across their y extent (or x, when y is too wide for the gripper).
+:func:`scene_to_dict` writes a scene back as such a document.
 """
 
 from __future__ import annotations
@@ -29,6 +32,8 @@ from typing import Any
 
 #: Overlaps smaller than this (metres) are contact, not interpenetration.
 OVERLAP_TOLERANCE = 1e-3
+#: Object shapes the scene format knows.
+SHAPES = ("box", "cylinder")
 #: Names the world uses for its own bodies.
 RESERVED_NAMES = frozenset({"world", "table", "box", "floor"})
 
@@ -39,16 +44,17 @@ class SceneError(ValueError):
 
 @dataclass(frozen=True)
 class SceneObject:
-    """A box-shaped object of the scene.
+    """An object of the scene: a box or an upright cylinder.
 
     Attributes:
         name: unique, used in action names (``lift soy_milk``).
-        size: full extents (x, y, z) in metres, in the object's frame.
+        size: full extents (x, y, z) in metres, in the object's frame (a cylinder: diameter, diameter, height).
         mass: kilograms.
         colour: RGBA in 0..1.
         pose: ``(x, y, yaw_deg)`` on the table, or None when the object lies ``on`` another.
         on: the name of the object it lies on, or None.
         offset: ``(dx, dy, yaw_deg)`` from the support's centre, in the support's frame (only with ``on``).
+        shape: ``box`` or ``cylinder``.
     """
 
     name: str
@@ -58,6 +64,7 @@ class SceneObject:
     pose: tuple[float, float, float] | None = None
     on: str | None = None
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    shape: str = "box"
 
 
 @dataclass(frozen=True)
@@ -197,6 +204,28 @@ def load_scene(path: str | os.PathLike) -> Scene:
     return scene_from_dict(doc, source)
 
 
+def scene_to_dict(scene: Scene) -> dict[str, Any]:
+    """The JSON document of ``scene`` (:func:`scene_from_dict` reads it back to an equal scene)."""
+
+    def obj(o: SceneObject) -> dict[str, Any]:
+        d: dict[str, Any] = {"name": o.name, "shape": o.shape, "size": list(o.size), "mass": o.mass, "colour": list(o.colour)}
+        if o.on is None:
+            d["pose"] = list(o.pose or (0.0, 0.0, 0.0))
+        else:
+            d["on"], d["offset"] = o.on, list(o.offset)
+        return d
+
+    t, b, r = scene.table, scene.box, scene.robot
+    robot: dict[str, Any] = {"base": list(r.base)}
+    robot.update({side: list(q) for side, q in (("right", r.right), ("left", r.left)) if q is not None})
+    return {
+        "table": {"centre": list(t.centre), "size": list(t.size), "height": t.height},
+        "box": {"centre": list(b.centre), "inner_size": list(b.inner_size), "height": b.height, "wall": b.wall},
+        "robot": robot,
+        "objects": [obj(o) for o in scene.objects],
+    }
+
+
 def scene_from_dict(doc: Any, source: str = "<scene>") -> Scene:
     """Build and check a Scene from a parsed JSON document; ``source`` names it in errors.
 
@@ -327,13 +356,18 @@ def _object(d: Any, where: str) -> SceneObject:
     if name in RESERVED_NAMES:
         raise SceneError(f"{where}: the name {name!r} is reserved")
     where = f"{where} {name!r}"
-    unknown = set(d) - {"name", "size", "mass", "colour", "color", "pose", "on", "offset"}
+    unknown = set(d) - {"name", "shape", "size", "mass", "colour", "color", "pose", "on", "offset"}
     if unknown:
         raise SceneError(f"{where}: unknown key(s) {', '.join(sorted(unknown))}")
     for key in ("size", "mass"):
         if key not in d:
             raise SceneError(f"{where}: '{key}' is missing")
     size = _numbers(d["size"], 3, f"{where}: 'size'", positive=True)
+    shape = d.get("shape", "box")
+    if shape not in SHAPES:
+        raise SceneError(f"{where}: 'shape' must be one of {', '.join(map(repr, SHAPES))}, got {shape!r}")
+    if shape == "cylinder" and abs(size[0] - size[1]) > 1e-9:
+        raise SceneError(f"{where}: a cylinder's 'size' is [diameter, diameter, height], got {list(size)}")
     mass = _number(d["mass"], f"{where}: 'mass'")
     colour = _colour(d.get("colour", d.get("color", [0.6, 0.6, 0.6])), f"{where}: 'colour'")
     on = d.get("on")
@@ -353,7 +387,7 @@ def _object(d: Any, where: str) -> SceneObject:
         raise SceneError(f"{where}: 'offset' needs 'on'")
     o = _numbers(d.get("offset", [0, 0]), (2, 3), f"{where}: 'offset'")
     offset = (o[0], o[1], o[2] if len(o) == 3 else 0.0)
-    return SceneObject(name=name, size=size, mass=mass, colour=colour, pose=pose, on=on, offset=offset)  # type: ignore[arg-type]
+    return SceneObject(name=name, size=size, mass=mass, colour=colour, pose=pose, on=on, offset=offset, shape=shape)  # type: ignore[arg-type]
 
 
 def _section(d: Any, where: str, keys: tuple[str, ...]) -> dict:

@@ -2,46 +2,43 @@
 
 The caller owns the clock: it calls :meth:`Skill.step` once per control tick (the skill decides and sets the
 arm's targets) and then :meth:`robot_sim.robot.Robot.tick` (IK, servos, physics). A skill ends in SUCCESS or in
-FAILURE with a reason, one of :data:`NOT_VISIBLE`, ``blocked: <object> on top``, :data:`UNREACHABLE`,
-:data:`SLIPPED`, :data:`TIMEOUT` (and :data:`NOT_HELD`, :data:`NO_FREE_HAND`, :data:`MISSED_BOX`,
-:data:`CANCELLED` for misuse, a full house, a bad throw and a halt).
+FAILURE with a reason from the one vocabulary of :mod:`robot_sim.reasons`.
 
 A skill knows an object's pose only from what the head camera sees (:meth:`Robot.look`); it learns what it
 holds and what lies on top from contacts. A skill that cannot see its object keeps looking for
-:data:`LOOK_TIME` simulated seconds before it fails :data:`NOT_VISIBLE`, as a real robot would look for a
+:data:`LOOK_TIME` simulated seconds before it fails ``not visible``, as a real robot would look for a
 moment before giving up (so that retries are spread in simulated time, not stacked on one instant).
+Grasp poses come from the object's geometry (:mod:`robot_sim.grasp`); every move is checked with the same
+IK reachability as arm choice (:mod:`robot_sim.reach`) before the arm moves.
 """
 
 from __future__ import annotations
 
 import enum
-import math
 
 import numpy as np
 
-from robot_sim import ik
+from robot_sim import grasp as grasping
 from robot_sim.arm import MAX_OPENING
-from robot_sim.control import top_down
 from robot_sim.perception import Observation
+from robot_sim.reach import reach
+from robot_sim.reasons import (  # noqa: F401  (the vocabulary, re-exported for skill users)
+    CANCELLED,
+    MISSED_BOX,
+    NO_FREE_HAND,
+    NOT_HELD,
+    NOT_VISIBLE,
+    SLIPPED,
+    TIMEOUT,
+    UNREACHABLE,
+    UNREACHABLE_BY_EITHER_ARM,
+    blocked,
+)
 from robot_sim.robot import Grasp, Robot
 
-NOT_VISIBLE = "not visible"
-UNREACHABLE = "unreachable"
-SLIPPED = "slipped"
-TIMEOUT = "timeout"
-NOT_HELD = "not held"
-NO_FREE_HAND = "no free hand"
-MISSED_BOX = "missed the box"
-CANCELLED = "cancelled"
-
-#: Finger-pad tips reach this far (m) below the grip site.
-PAD_TIP_BELOW_SITE = 0.02
-#: Clearance (m) between the pad tips and the object's support when grasping.
-TIP_CLEARANCE = 0.006
 #: Opening (m) beyond the object's width while approaching.
-OPEN_MARGIN = 0.05
-APPROACH_HEIGHT = 0.10
-LIFT_HEIGHT = 0.15
+OPEN_MARGIN = grasping.OPEN_MARGIN
+APPROACH_HEIGHT = grasping.APPROACH_HEIGHT
 #: The held object's bottom clears the box rim by this much (m) before release.
 RIM_CLEARANCE = 0.03
 #: Sideways spacing (m) of the drop spots in the box.
@@ -61,11 +58,6 @@ class Status(enum.Enum):
     RUNNING = "running"
     SUCCESS = "success"
     FAILURE = "failure"
-
-
-def blocked(other: str) -> str:
-    """The failure reason of lifting an object with ``other`` lying on it."""
-    return f"blocked: {other} on top"
 
 
 class Skill:
@@ -149,13 +141,7 @@ class Skill:
     def _reachable(self, *poses: tuple[np.ndarray, np.ndarray]) -> bool:
         """Whether IK reaches every pose in turn from the arm's commanded posture."""
         arm = self.robot.arms[self.hand]
-        q = arm.q
-        for pos, rot in poses:
-            result = ik.solve(self.robot.model, arm.scratch, arm.arm, q, pos, rot)
-            if not result.converged():
-                return False
-            q = result.q
-        return True
+        return reach(self.robot.model, arm.scratch, arm.arm, poses, arm.q).reachable
 
 
 class Locate(Skill):
@@ -176,14 +162,11 @@ class Locate(Skill):
         self._succeed()
 
 
-def grasp_yaw(obs: Observation) -> tuple[float, float] | None:
-    """Direction the fingers close along and the width they close on: the object's y side if it fits, else x."""
-    assert obs.size is not None and obs.yaw is not None
-    for extra, width in ((0.0, obs.size[1]), (math.pi / 2, obs.size[0])):
-        if width + OPEN_MARGIN <= MAX_OPENING:
-            yaw = (obs.yaw + extra + math.pi / 2) % math.pi - math.pi / 2  # the gripper is symmetric
-            return yaw, float(width)
-    return None
+def plan_lift(robot: Robot, obs: Observation) -> grasping.GraspPlan:
+    """The grasp of a seen object, lifting it clear of the objects around it (via-point above them)."""
+    plan = grasping.plan(obs.position, obs.size, obs.yaw, robot.obstacle_top(obs.position, exclude=obs.name))
+    assert plan is not None, "checked by grasping.envelope"
+    return plan
 
 
 class Lift(Skill):
@@ -210,6 +193,10 @@ class Lift(Skill):
         if above:
             self._fail(blocked(above[0]))
             return
+        outside = grasping.envelope(obs.size, self.robot.mass_of(self.object))
+        if outside:
+            self._fail(outside)
+            return
         if self.hand is None:
             hands = self.robot.closest_hands(obs.position)
         else:
@@ -217,21 +204,13 @@ class Lift(Skill):
         if not hands:
             self._fail(NO_FREE_HAND)
             return
-        grasp = grasp_yaw(obs)
-        if grasp is None:
-            self._fail(UNREACHABLE)
-            return
-        yaw, self.width = grasp
-        self.rot = top_down(yaw)
-        bottom = obs.position[2] - obs.size[2] / 2
-        site_z = max(obs.position[2], bottom + PAD_TIP_BELOW_SITE + TIP_CLEARANCE)
-        self.grasp_pos = np.array([obs.position[0], obs.position[1], site_z])
-        self.grip = Grasp(self.object, site_z - bottom, float(obs.size[2]))
-        self.pregrasp = self.grasp_pos + [0, 0, APPROACH_HEIGHT]
-        self.lifted = self.grasp_pos + [0, 0, LIFT_HEIGHT]
+        self.plan = plan_lift(self.robot, obs)
+        self.rot, self.width = self.plan.rot, self.plan.width
+        self.grasp_pos, self.pregrasp, self.lifted = self.plan.grasp, self.plan.pregrasp, self.plan.lifted
+        self.grip = Grasp(self.object, self.plan.depth, self.plan.height)
         for hand in hands:
             self.hand = hand
-            if self._reachable((self.pregrasp, self.rot), (self.grasp_pos, self.rot), (self.lifted, self.rot)):
+            if self._reachable(*self.plan.poses()):
                 break
         else:
             self._fail(UNREACHABLE)

@@ -28,7 +28,7 @@ def _look_at(pos: np.ndarray, target: np.ndarray) -> list[float]:
 
 
 def build_spec(scene: Scene) -> mujoco.MjSpec:
-    """The robot with the scene added: floor, table, box (static) and objects (free boxes), plus a view camera.
+    """The robot with the scene added: floor, table, box (static) and objects (free boxes and cylinders), plus a view camera.
 
     Raises:
         SceneError: for an object named like a body, geom or joint of the robot or the fixtures (``torso``).
@@ -68,7 +68,11 @@ def build_spec(scene: Scene) -> mujoco.MjSpec:
         o = scene.object(name)
         body = world.add_body(name=name, pos=list(place.position), quat=[np.cos(place.yaw / 2), 0, 0, np.sin(place.yaw / 2)])
         body.add_freejoint(name=name)
-        body.add_geom(name=name, type=box_geom, size=[s / 2 for s in o.size], mass=o.mass, rgba=list(o.colour),
+        if o.shape == "cylinder":
+            kind, size = mujoco.mjtGeom.mjGEOM_CYLINDER, [o.size[0] / 2, o.size[2] / 2, 0]
+        else:
+            kind, size = box_geom, [s / 2 for s in o.size]
+        body.add_geom(name=name, type=kind, size=size, mass=o.mass, rgba=list(o.colour),
                       friction=list(OBJECT_FRICTION), contype=WORLD_CONTYPE, conaffinity=WORLD_CONAFFINITY)
 
     view_pos = np.array([t.centre[0] + 0.95, t.centre[1] - 0.85, t.height + 0.75])

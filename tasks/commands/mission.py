@@ -1,5 +1,6 @@
-"""``ttm mission cleanup [--scene FILE] [--demos PATH...] [--seed N] [--record out.mp4|out.gif|DIR]
-[--tree-log run.jsonl] [--viewer] [--json]``: run the clean-up mission on the simulated robot.
+"""``ttm mission cleanup [--scene FILE | --random-scene SEED [--objects N]] [--demos PATH...] [--seed N]
+[--record out.mp4|out.gif|DIR] [--tree-log run.jsonl] [--viewer] [--json]``: run the clean-up mission on the
+simulated robot.
 
 Learns the temporal task model from the demonstrations (default: the 9 synthetic and the human one, which
 weighs 9), infers the constraints, builds the behaviour tree and runs it on the MuJoCo robot, headless.
@@ -26,6 +27,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("mission", choices=MISSIONS, help="the mission to run")
     p.add_argument("--scene", metavar="FILE", help="scene JSON (default: the paper's clean-up scene)")
     p.add_argument("--demos", nargs="+", metavar="PATH", help="demonstration files or folders (default: the clean-up demonstrations)")
+    p.add_argument("--random-scene", type=int, metavar="SEED",
+                   help="a random scene of this seed with its own demonstrations (tasks.cleanup.random_scene)")
+    p.add_argument("--objects", type=int, metavar="N", help="objects of the --random-scene (1-10; default: 2-10 drawn from SEED)")
     p.add_argument("--seed", type=int, help="jitter the object poses by up to 1 cm with this seed")
     p.add_argument("--record", metavar="OUT", help="render the run headless: out.gif, out.mp4 or a folder of PNG frames")
     p.add_argument("--tree-log", metavar="run.jsonl", help="write the behaviour tree's tick log (JSON lines)")
@@ -72,18 +76,31 @@ def run(args: argparse.Namespace) -> int:
     from robot_sim.robot import Robot
     from robot_sim.scene import SceneError, load_scene
     from robot_sim.world import World
-    from tasks.cleanup import DEMONSTRATIONS, SCENE
+    from tasks.cleanup import DEMONSTRATIONS, SCENE, random_scene
     from tasks.cleanup.mission import jitter, run_mission
     from tasks.cleanup.record import Recorder
     from ttm.demonstration import load_demonstrations
     from ttm.errors import InputError
 
-    demos = [d for path in (args.demos or [DEMONSTRATIONS]) for d in load_demonstrations(path)]
+    if args.random_scene is not None and args.scene:
+        raise UsageError("give either --scene or --random-scene")
+    if args.objects is not None and args.random_scene is None:
+        raise UsageError("--objects needs --random-scene SEED")
+    generated = None
+    if args.random_scene is not None:
+        try:
+            generated = random_scene(args.random_scene, args.objects)
+        except ValueError as e:
+            raise UsageError(str(e)) from None
+    if args.demos or generated is None:
+        demos = [d for path in (args.demos or [DEMONSTRATIONS]) for d in load_demonstrations(path)]
+    else:
+        demos = list(generated.demonstrations)
     if not demos:
         raise UsageError(f"--demos {' '.join(args.demos)}: no demonstrations found")
     recorder = Recorder(args.record) if args.record else None
     try:
-        scene = jitter(load_scene(args.scene or SCENE), args.seed)
+        scene = jitter(generated.scene if generated else load_scene(args.scene or SCENE), args.seed)
         robot = Robot(World(scene))  # building the world checks the object names against the robot's
     except SceneError as e:
         raise InputError(str(e)) from None
@@ -114,8 +131,13 @@ def run(args: argparse.Namespace) -> int:
             _close(viewer)
     written = recorder.write() if recorder else None
     if args.json:
-        print(json.dumps(result.to_dict(), indent=2))
+        doc = result.to_dict()
+        if generated is not None:
+            doc["random_scene"] = generated.summary()
+        print(json.dumps(doc, indent=2))
     else:
+        if generated is not None:
+            print(f"random scene {generated.seed}: {json.dumps(generated.summary())}")
         print(_summary(result))
         if written:
             print(f"recorded {len(recorder.frames)} frames to {written}")

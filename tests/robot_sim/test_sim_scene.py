@@ -42,6 +42,8 @@ def _write(tmp_path, doc) -> str:
         (lambda d: d.update(tabel={}), ["unknown key(s) tabel"]),
         (lambda d: d["table"].update(hieght=0.7), ["table: unknown key(s) hieght (expected 'centre', 'size', 'height')"]),
         (lambda d: d.update(box=[0.3, 0.4]), ["box: expected an object with 'centre', 'inner_size'"]),
+        (lambda d: d["objects"][2].update(shape="sphere"), ["'cereal_bars'", "'shape' must be one of 'box', 'cylinder'"]),
+        (lambda d: d["objects"][2].update(shape="cylinder"), ["'cereal_bars'", "a cylinder's 'size' is [diameter, diameter, height]"]),
     ],
 )
 def test_impossible_scenes_are_errors_naming_file_and_item(tmp_path, cleanup_doc, change, expected):

@@ -86,11 +86,13 @@ def test_an_object_out_of_reach_is_unreachable(make_robot):
     assert skills.run(robot, lift) is Status.FAILURE and lift.reason == "unreachable"
 
 
-def test_a_friction_grasp_cannot_lift_what_is_too_heavy(make_robot):
+def test_what_is_too_heavy_fails_at_once_before_the_arm_moves(make_robot):
     robot = make_robot({"name": "anvil", "size": [0.08, 0.12, 0.06], "mass": 30.0, "pose": [0.65, -0.15]})
     lift = skills.Lift(robot, "anvil")
-    assert skills.run(robot, lift) is Status.FAILURE and lift.reason == "slipped"
-    assert robot.world.position("anvil")[2] < robot.world.scene.table.height + 0.04
+    start, q = robot.time, robot.data.qpos[robot.world.arms["right"].qpos].copy()
+    assert skills.run(robot, lift) is Status.FAILURE and lift.reason == "too heavy"
+    assert robot.time - start <= robot.tick_period + 1e-9
+    assert abs(robot.data.qpos[robot.world.arms["right"].qpos] - q).max() < 1e-3
     assert robot.held == {}
 
 

@@ -1,0 +1,123 @@
+"""The grasp envelope and top-down grasp poses taken from an object's geometry.
+
+The gripper closes two 12 mm pads, 8 cm tall, by friction; the palm sits 6 cm above the grip site and
+the pad tips 2 cm below it. So a grasp puts the pads as low on the object as the palm allows (the palm
+just above the top of a tall object), and never with the pad tips closer than :data:`TIP_CLEARANCE` to the
+support (thin objects).
+
+Envelope: upright boxes and cylinders from :data:`MIN_HEIGHT` to 25 cm tall, no wider across the grip than
+the opening allows (:data:`MAX_GRIP_WIDTH`), up to :data:`MAX_PAYLOAD`. :func:`envelope` names what is
+outside it, before any arm moves.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from robot_sim import reasons
+from robot_sim.arm import MAX_OPENING
+from robot_sim.control import top_down
+
+#: Finger-pad tips reach this far (m) below the grip site; the palm's underside is this far above it.
+PAD_TIP_BELOW_SITE = 0.02
+PALM_ABOVE_SITE = 0.06
+#: Clearance (m) between the pad tips and the object's support when grasping.
+TIP_CLEARANCE = 0.005
+#: Clearance (m) between the palm and the top of the object.
+PALM_CLEARANCE = 0.005
+#: Opening (m) beyond the object's width while approaching.
+OPEN_MARGIN = 0.05
+#: Widest object (m) across the grip: the open gripper must pass around it with the margin.
+MAX_GRIP_WIDTH = MAX_OPENING - OPEN_MARGIN
+#: Thinnest object (m) the pads can grip above its support.
+MIN_HEIGHT = 0.0095
+#: Heaviest object (kg) the friction grasp and the arm's servos hold.
+MAX_PAYLOAD = 3.0
+#: The approach starts this far (m) above the grasp, and the pad tips at least :data:`APPROACH_CLEARANCE`
+#: above the object's top.
+APPROACH_HEIGHT = 0.10
+APPROACH_CLEARANCE = 0.04
+#: The lift raises the grasp by at least this much (m), and the object's bottom at least
+#: :data:`LIFT_CLEARANCE` above the highest obstacle nearby.
+LIFT_HEIGHT = 0.15
+LIFT_CLEARANCE = 0.03
+
+
+@dataclass(frozen=True)
+class GraspPlan:
+    """Grip-site poses of one top-down grasp, all with orientation ``rot``.
+
+    Attributes:
+        pregrasp: above the object, fingers open; grasp: where the fingers close; lifted: after the lift.
+        rot: gripper orientation (pointing down, closing along the grip direction).
+        width: the width the fingers close on (m).
+        depth: how far (m) the grip site sits above the object's bottom.
+        height: the object's height (m).
+    """
+
+    pregrasp: np.ndarray
+    grasp: np.ndarray
+    lifted: np.ndarray
+    rot: np.ndarray
+    width: float
+    depth: float
+    height: float
+
+    def poses(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The poses in the order the arm takes them."""
+        return [(self.pregrasp, self.rot), (self.grasp, self.rot), (self.lifted, self.rot)]
+
+
+def grip_direction(size: np.ndarray, yaw: float) -> tuple[float, float] | None:
+    """Direction the fingers close along and the width they close on: the object's y side if it fits, else x;
+    None when neither fits (``too wide``)."""
+    for extra, width in ((0.0, size[1]), (math.pi / 2, size[0])):
+        if width <= MAX_GRIP_WIDTH + 1e-9:
+            return (yaw + extra + math.pi / 2) % math.pi - math.pi / 2, float(width)  # the gripper is symmetric
+    return None
+
+
+def envelope(size: np.ndarray, mass: float) -> str:
+    """The reason an object is outside the grasp envelope (``too heavy``, ``too wide``, ``too thin``), or ''."""
+    if mass > MAX_PAYLOAD:
+        return reasons.TOO_HEAVY
+    if min(size[0], size[1]) > MAX_GRIP_WIDTH + 1e-9:
+        return reasons.TOO_WIDE
+    if size[2] < MIN_HEIGHT:
+        return reasons.TOO_THIN
+    return ""
+
+
+def grasp_height(centre_z: float, height: float) -> float:
+    """Grip-site height of a grasp of an object ``height`` tall centred at ``centre_z``: as low as the pad
+    tips (above the support) and the palm (above the top) allow, so that the pads cover most of it."""
+    bottom, top = centre_z - height / 2, centre_z + height / 2
+    return max(bottom + PAD_TIP_BELOW_SITE + TIP_CLEARANCE, top - PALM_ABOVE_SITE - PALM_CLEARANCE)
+
+
+def plan(position: np.ndarray, size: np.ndarray, yaw: float, clear_z: float = -math.inf) -> GraspPlan | None:
+    """The top-down grasp of an object (centre ``position``, full extents ``size``, ``yaw``), lifting its
+    bottom above ``clear_z``; None when it is too wide for the gripper."""
+    direction = grip_direction(size, yaw)
+    if direction is None:
+        return None
+    grip_yaw, width = direction
+    height = float(size[2])
+    z = grasp_height(float(position[2]), height)
+    bottom, top = position[2] - height / 2, position[2] + height / 2
+    depth = z - bottom
+    grasp = np.array([position[0], position[1], z])
+    pre_z = max(z + APPROACH_HEIGHT, top + PAD_TIP_BELOW_SITE + APPROACH_CLEARANCE)
+    lift_z = max(z + LIFT_HEIGHT, clear_z + LIFT_CLEARANCE + depth)
+    return GraspPlan(
+        pregrasp=np.array([grasp[0], grasp[1], pre_z]),
+        grasp=grasp,
+        lifted=np.array([grasp[0], grasp[1], lift_z]),
+        rot=top_down(grip_yaw),
+        width=width,
+        depth=float(depth),
+        height=height,
+    )

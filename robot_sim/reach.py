@@ -1,0 +1,86 @@
+"""Reachability: whether an arm's IK reaches a sequence of grip-site poses, and how comfortably.
+
+Arm choice (which arm does a subtask), the skills' checks before they move and the random scene generator
+all ask the same question through :func:`reach`, so that they agree: an arm that reaches the poses here is
+an arm a skill will move.
+"""
+
+from __future__ import annotations
+
+import functools
+import typing
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from robot_sim import ik
+from robot_sim.arm import SIDES, ArmIndex, arm_index
+
+Pose = tuple[np.ndarray, np.ndarray]
+#: Joint-limit margin (rad) below which the cost grows: a posture near a limit leaves no room to correct.
+LIMIT_MARGIN = 0.3
+#: Weight of the joint-limit term against the joint travel (rad) in the cost.
+LIMIT_WEIGHT = 2.0
+
+
+@dataclass(frozen=True)
+class Reach:
+    """The answer of :func:`reach` for one arm.
+
+    Attributes:
+        side: the arm.
+        reachable: every pose is reached within the IK tolerance, in turn.
+        cost: joint travel (rad) from the start posture through every pose, plus a penalty for ending near a
+            joint limit; infinite when not reachable.
+        q: the posture at the last pose reached.
+    """
+
+    side: str
+    reachable: bool
+    cost: float
+    q: np.ndarray
+
+
+def reach(model: mujoco.MjModel, scratch: mujoco.MjData, arm: ArmIndex, poses: typing.Iterable[Pose], q0: np.ndarray | None = None) -> Reach:
+    """Whether ``arm`` reaches every pose of ``poses`` in turn, starting from ``q0`` (default: its ready posture)."""
+    q = arm.rest if q0 is None else q0
+    travel = 0.0
+    for pos, rot in poses:
+        result = ik.solve(model, scratch, arm, q, pos, rot)
+        if not result.converged():
+            return Reach(arm.side, False, float("inf"), result.q)
+        travel += float(np.linalg.norm(result.q - q))
+        q = result.q
+    margin = float(np.min(np.minimum(q - arm.lower, arm.upper - q)))
+    return Reach(arm.side, True, travel + LIMIT_WEIGHT * max(0.0, LIMIT_MARGIN - margin) / LIMIT_MARGIN, q)
+
+
+class ReachModel:
+    """Reachability on a model of its own: the robot alone (no scene), standing at ``base``.
+
+    For planning before a world exists (the scene generator); a robot in a world asks :func:`reach` on its
+    own model.
+    """
+
+    def __init__(self, base: tuple[float, float] = (0.0, 0.0)):
+        self.model = _robot_model(tuple(base))
+        self.scratch = mujoco.MjData(self.model)
+        self.arms = {side: arm_index(self.model, side) for side in SIDES}
+
+    def reach(self, side: str, poses: typing.Iterable[Pose]) -> Reach:
+        return reach(self.model, self.scratch, self.arms[side], poses)
+
+    def sides(self, poses: typing.Sequence[Pose]) -> list[str]:
+        """The arms that reach all of ``poses``, the cheaper first."""
+        answers = [self.reach(side, poses) for side in SIDES]
+        return [a.side for a in sorted(answers, key=lambda a: a.cost) if a.reachable]
+
+
+@functools.lru_cache(maxsize=4)
+def _robot_model(base: tuple[float, float]) -> mujoco.MjModel:
+    from robot_sim.world import ROBOT_XML
+
+    spec = mujoco.MjSpec.from_file(str(ROBOT_XML))
+    spec.body("torso").pos = [base[0], base[1], 0.0]
+    return spec.compile()

@@ -1,0 +1,115 @@
+"""The random scene generator: reproducible, within the grasp envelope, stacks and occlusions, admissible
+demonstrations, as simulated (the world is built and settles; the head camera decides what is hidden)."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from robot_sim import grasp
+from robot_sim.perception import HeadCamera
+from robot_sim.scene import scene_from_dict, scene_to_dict
+from robot_sim.world import World
+from tasks.cleanup import RandomScene, random_scene
+from tasks.cli import main
+
+SEEDS = range(40)
+
+
+@pytest.fixture(scope="module")
+def scenes() -> list[RandomScene]:
+    return [random_scene(s) for s in SEEDS]
+
+
+def test_the_same_seed_gives_the_same_scene_and_demonstrations():
+    a, b = random_scene(7), random_scene(7)
+    assert scene_to_dict(a.scene) == scene_to_dict(b.scene) and a.demonstrations == b.demonstrations
+    assert a.summary() == b.summary() and json.loads(json.dumps(a.summary())) == a.summary()
+    assert scene_to_dict(random_scene(8).scene) != scene_to_dict(a.scene)
+
+
+def test_counts_shapes_stacks_and_occlusions_vary_over_seeds(scenes):
+    counts = [len(rs.scene.objects) for rs in scenes]
+    assert min(counts) >= 2 and max(counts) <= 10 and len(set(counts)) >= 6
+    shapes = {o.shape for rs in scenes for o in rs.scene.objects}
+    assert shapes == {"box", "cylinder"}
+    assert sum(bool(rs.stacks) for rs in scenes) >= 10
+    assert sum(bool(rs.occluded) for rs in scenes) >= 3
+    assert [len(random_scene(3, objects=n).scene.objects) for n in (1, 6, 10)] == [1, 6, 10]
+    for bad in (0, 11, True):
+        with pytest.raises(ValueError, match="--objects"):
+            random_scene(3, objects=bad)
+
+
+def test_objects_lie_in_the_grasp_envelope_at_any_yaw(scenes):
+    objects = [o for rs in scenes for o in rs.scene.objects]
+    for o in objects:
+        assert grasp.envelope(np.array(o.size), o.mass) == "", o
+        assert 0.01 <= o.size[2] <= 0.25 and 0.05 <= o.mass <= 3.0
+    yaws = [o.pose[2] for o in objects if o.pose is not None]
+    assert min(yaws) < -90 and max(yaws) > 90
+
+
+def test_scenes_settle_in_simulation_and_the_camera_agrees_with_the_summary(scenes):
+    for rs in scenes[:12]:
+        world = World(rs.scene, settle=0.5)
+        placed = rs.scene.placements()
+        for name, p in placed.items():  # nothing falls over or slides off its support
+            assert np.linalg.norm(world.position(name) - p.position) < 0.01, (rs.seed, name)
+        camera = HeadCamera(world.model)
+        hidden = {n for n in rs.scene.names if not camera.observe(world.data, n).visible}
+        assert hidden == set(rs.occluded), rs.seed
+        for stack in rs.stacks:
+            for below, above in zip(stack, stack[1:]):
+                assert rs.scene.object(above).on == below
+
+
+def test_demonstrations_show_admissible_orders_of_every_object(scenes):
+    orders = set()
+    for rs in scenes:
+        for demo in rs.demonstrations:
+            lifts = [seg.object for _, seg in demo.segments if seg.verb == "lift"]
+            assert sorted(lifts) == sorted(rs.scene.names)
+            for o in rs.scene.objects:
+                if o.on is not None:  # what lies on top is cleared first
+                    assert lifts.index(o.name) < lifts.index(o.on)
+            orders.add((rs.seed, tuple(lifts)))
+    assert len({o for s, o in orders if s == 9}) >= 2  # the demonstrations of one scene differ
+
+
+def test_scene_documents_round_trip(scenes):
+    for rs in scenes[:10]:
+        again = scene_from_dict(json.loads(json.dumps(rs.to_dict())), "again")
+        assert scene_to_dict(again) == scene_to_dict(rs.scene)
+
+
+def test_the_command_line_reruns_a_random_scene(capsys):
+    code = main(["mission", "cleanup", "--random-scene", "2", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert out["random_scene"] == random_scene(2).summary()
+    assert code == (0 if out["success"] else 1)
+    assert set(out["completed"]) <= set(out["random_scene"]["names"])
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--objects", "3"], "--objects needs --random-scene"),
+        (["--random-scene", "1", "--objects", "11"], "--objects must be an integer from 1 to 10"),
+        (["--random-scene", "1", "--scene", "x.json"], "either --scene or --random-scene"),
+    ],
+)
+def test_bad_random_scene_arguments_exit_2(capsys, argv, message):
+    assert main(["mission", "cleanup", *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+
+
+def test_cylinders_are_seen_with_their_size_and_no_yaw(scenes):
+    rs = next(rs for rs in scenes if any(o.shape == "cylinder" and o.name not in rs.occluded for o in rs.scene.objects))
+    world = World(rs.scene)
+    o = next(o for o in rs.scene.objects if o.shape == "cylinder" and o.name not in rs.occluded)
+    obs = HeadCamera(world.model).observe(world.data, o.name)
+    assert obs.visible and obs.shape == "cylinder" and obs.yaw == 0.0
+    assert np.allclose(obs.size, o.size) and not math.isnan(obs.visible_fraction)
