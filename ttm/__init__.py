@@ -2,8 +2,9 @@
 
 Modules, in data-flow order: :mod:`ttm.allen` (soft Allen relations), :mod:`ttm.demonstration`
 (segments and demonstrations, JSON and KIT bimacs input), :mod:`ttm.model` (the weighted temporal task
-model), :mod:`ttm.inference` (the five inference steps, with :mod:`ttm.consistency` for Allen path
-consistency) and :mod:`ttm.structure` (their result), :mod:`ttm.render` (text and DOT views).
+model), :mod:`ttm.inference` (the five inference steps as functions, with :mod:`ttm.consistency` for Allen
+path consistency), :mod:`ttm.trace` (each step's result and ``explain``) and :mod:`ttm.structure` (the
+result), :mod:`ttm.render` (text and DOT views of structures and steps).
 Evaluation: :mod:`ttm.synthetic` (demonstrations generated from a task spec) and :mod:`ttm.evaluation`
 (precision/recall over learning scenarios, baselines, noise). :mod:`ttm.errors` and :mod:`ttm.files`
 hold the input-error type and atomic file output.

@@ -46,6 +46,7 @@ class ModelArrays:
             support of each action.
         first_before: (n, n) number of demonstrations (unweighted) in which a first starts strictly before b.
         total_weight: the summed weight of all demonstrations.
+        forbidden: the model's :meth:`TemporalTaskModel.forbid` rules, ``(a, relation, b)``.
     """
 
     actions: tuple[str, ...]
@@ -53,6 +54,7 @@ class ModelArrays:
     together: np.ndarray
     first_before: np.ndarray
     total_weight: float
+    forbidden: frozenset[tuple[str, Relation, str]] = frozenset()
 
 
 class TemporalTaskModel:
@@ -126,6 +128,7 @@ class TemporalTaskModel:
             together=self._together[:n, :n].astype(float) * WEIGHT_QUANTUM,
             first_before=self._first[:n, :n].copy(),
             total_weight=self.total_weight,
+            forbidden=self.forbidden,
         )
 
     # ---------------------------------------------------------------------------------------- updating

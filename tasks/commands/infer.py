@@ -1,5 +1,5 @@
-"""``ttm infer MODEL.json [--format text|json|dot] [-o FILE] [--explain ACTION ACTION]``: subtasks and
-their temporal constraints, or why two actions are related as they are."""
+"""``ttm infer MODEL.json [--format text|json|dot] [-o FILE] [--steps] [--explain ACTION ACTION]``: subtasks
+and their temporal constraints, what each inference step did, or why two actions are related as they are."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import dataclasses
 import json
 
 from ttm.files import write_atomic
-from ttm.inference import InferenceParams, explain, infer
+from ttm.inference import InferenceParams, explain, infer_with_trace
 from ttm.model import TemporalTaskModel
-from ttm.render import structure_dot, structure_text
+from ttm.render import steps_dot, steps_text, structure_dot, structure_text
 from ttm.structure import TaskStructure
 
 from tasks.cli import UsageError
@@ -25,6 +25,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--closure", action="store_true", help="list every implied subtask relation, not the reduction")
     p.add_argument("--explain", nargs=2, metavar="ACTION",
                    help='why two actions are related as they are, step by step (e.g. --explain "pour milk" "cut banana")')
+    p.add_argument("--steps", action="store_true",
+                   help="show what each of the five inference steps did (text, or --format dot to draw them)")
     add_inference_flags(p)
     p.set_defaults(run=run)
 
@@ -45,8 +47,16 @@ def run(args: argparse.Namespace) -> int:
     params = inference_params(args)
     if args.explain and (args.format != "text" or args.closure):
         raise UsageError("--explain prints text; --format and --closure apply to the structure")
+    if args.steps and (args.format == "json" or args.closure or args.explain):
+        raise UsageError("--steps prints text or dot; --explain, --closure and --format json apply without it")
     model = TemporalTaskModel.load(args.model)
-    text = explain(model, *args.explain, **params) if args.explain else _render(infer(model, **params), args)
+    structure, trace = infer_with_trace(model, **params)
+    if args.explain:
+        text = explain(trace, *args.explain)
+    elif args.steps:
+        text = steps_dot(trace) if args.format == "dot" else steps_text(trace)
+    else:
+        text = _render(structure, args)
     if args.output:
         write_atomic(args.output, text)
     else:

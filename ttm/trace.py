@@ -1,0 +1,232 @@
+"""What the five inference steps found: one frozen result per step, the trace of a run, and why a pair is
+related as it is (:func:`explanation`).
+
+The results are produced by the step functions of :mod:`ttm.inference` and hold indices into
+:attr:`Precedences.actions` (sorted names); arrays are read-only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING, Mapping
+
+import numpy as np
+
+from ttm.allen import RELATIONS, Relation
+from ttm.errors import InputError
+from ttm.structure import TaskStructure
+
+if TYPE_CHECKING:
+    from ttm.inference import InferenceParams
+
+Pair = tuple[int, int]
+M = Relation.MEETS.index
+
+
+@dataclass(frozen=True)
+class Precedences:
+    """Step 1: the model over the supported actions (in name order) and which precedences survive.
+
+    Arrays are read-only and indexed like ``actions``; ``[i, j]`` reads "i to j".
+
+    Attributes:
+        actions: the actions inference uses, sorted by name (every tie is broken by this order).
+        objects: the object of each action (None for a verb-only label).
+        left_out: ``(action, reason)`` for the actions below the support threshold.
+        forbidden: the model's :meth:`~ttm.model.TemporalTaskModel.forbid` rules ``(a, relation, b)``.
+        frequencies: (n, n, 13) weighted relation frequencies.
+        together: (n, n) weight of the demonstrations showing both actions.
+        first_before: (n, n) number of demonstrations in which i first starts strictly before j.
+        precedes: (n, n) weight of before + meets from i to j.
+        precedence_share: (n, n) ``precedes`` over all observations of the pair.
+        meets_share: (n, n) weight of ``meets`` over ``together`` (step 2 reads it).
+        concurrent: (n, n) index of the predominant concurrent relation of each pair (step 3 fixes it).
+        concurrent_share: (n, n) its weight over ``together``.
+        mostly: (n, n) the pair is observed mostly as precedence and not predominantly concurrent.
+        removed: (n, n, symmetric) its precedence is contradictory and removed.
+    """
+
+    actions: tuple[str, ...]
+    objects: tuple[str | None, ...]
+    left_out: tuple[tuple[str, str], ...]
+    forbidden: frozenset[tuple[str, Relation, str]]
+    frequencies: np.ndarray
+    together: np.ndarray
+    first_before: np.ndarray
+    precedes: np.ndarray
+    precedence_share: np.ndarray
+    meets_share: np.ndarray
+    concurrent: np.ndarray
+    concurrent_share: np.ndarray
+    mostly: np.ndarray
+    removed: np.ndarray
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, np.ndarray):
+                value.flags.writeable = False
+
+    def removed_pairs(self) -> tuple[tuple[str, str], ...]:
+        """The action pairs whose precedence was removed, each once (``a`` sorts before ``b``)."""
+        i, j = np.nonzero(np.triu(self.removed, 1))
+        names = np.array(self.actions, dtype=object)
+        return tuple(zip(names[i].tolist(), names[j].tolist()))
+
+
+@dataclass(frozen=True)
+class Network:
+    """Relations fixed so far (steps 2 and 3), with the path-consistent network of each component.
+
+    Attributes:
+        fixed: ``(i, j) -> relation of i to j``, for i < j.
+        component: the component id of each action (the actions joined by fixed relations).
+        constraints: per component id, ``(u, v) -> bitmask`` of the relations still allowed from u to v,
+            derived ones included.
+    """
+
+    fixed: Mapping[Pair, Relation]
+    component: tuple[int, ...]
+    constraints: Mapping[int, Mapping[Pair, int]]
+
+
+@dataclass(frozen=True)
+class Threads:
+    """Step 2: execution threads, each a path of ``meets`` on one object.
+
+    Attributes:
+        successor: ``i -> j`` when i meets j within a thread.
+        predecessor: the inverse of ``successor``.
+        network: the fixed ``meets`` and their path-consistent networks.
+    """
+
+    successor: Mapping[int, int]
+    predecessor: Mapping[int, int]
+    network: Network
+
+    def thread(self, head: int) -> tuple[int, ...]:
+        """The thread that starts at ``head``."""
+        chain = [head]
+        while chain[-1] in self.successor:
+            chain.append(self.successor[chain[-1]])
+        return tuple(chain)
+
+
+@dataclass(frozen=True)
+class FixedRelations:
+    """Step 3: the threads' ``meets`` plus the concurrency fixed between actions.
+
+    Attributes:
+        network: every fixed relation and the path-consistent networks.
+        discarded: ``(i, relation, j)`` predominant relations not fixed because they contradicted
+            relations fixed before them.
+    """
+
+    network: Network
+    discarded: tuple[tuple[int, Relation, int], ...]
+
+
+@dataclass(frozen=True)
+class Subtasks:
+    """Step 4: groups of actions, each with its threads (indices into :attr:`Precedences.actions`).
+
+    Attributes:
+        members: the actions of each subtask; an action shared by several subtasks is in each of them.
+        threads: the threads of each subtask.
+    """
+
+    members: tuple[frozenset[int], ...]
+    threads: tuple[tuple[tuple[int, ...], ...], ...]
+
+
+@dataclass(frozen=True)
+class SubtaskOrder:
+    """Step 5: the order between the subtasks of step 4 (indices into :attr:`Subtasks.members`).
+
+    Attributes:
+        before: (s, s) subtask a before subtask b, cycles (from inconsistent data) broken.
+        reduced: its transitive reduction.
+        sequence: the subtasks in the most often demonstrated order that respects ``before``.
+    """
+
+    before: np.ndarray
+    reduced: np.ndarray
+    sequence: tuple[int, ...]
+
+    def __post_init__(self) -> None:
+        self.before.flags.writeable = False
+        self.reduced.flags.writeable = False
+
+
+@dataclass(frozen=True)
+class InferenceTrace:
+    """Every step's result of one inference run, and the structure they give."""
+
+    params: InferenceParams
+    precedences: Precedences
+    threads: Threads
+    fixed: FixedRelations
+    subtasks: Subtasks
+    order: SubtaskOrder
+    structure: TaskStructure
+
+
+def explanation(trace: InferenceTrace, a: str, b: str) -> str:
+    """The text of :func:`ttm.inference.explain`: the pair's observations and each step's verdict.
+
+    Raises:
+        InputError: for an action the model does not have.
+    """
+    pre, structure = trace.precedences, trace.structure
+    left_out = dict(pre.left_out)
+    for name in (a, b):
+        if name not in left_out and name not in pre.actions:
+            known = sorted([*pre.actions, *left_out])
+            raise InputError(f"unknown action {name!r} (the model has: {', '.join(known)})")
+    rules = sorted(
+        f"{x} {r.value} {y}" for x, r, y in pre.forbidden if (x, y) in ((a, b), (b, a))
+    )
+    forbidden = [f"  forbidden: {rule} (its frequency is frozen at 0 by a forbid rule)" for rule in rules]
+    if a in left_out or b in left_out:
+        return "\n".join([f"{x}: left out, {left_out[x]}" for x in (a, b) if x in left_out] + forbidden) + "\n"
+    p = trace.params
+    i, j = pre.actions.index(a), pre.actions.index(b)
+    f, w, prec = pre.frequencies[i, j], pre.together[i, j], pre.precedes
+    lines = [f"{a} -> {b}: shown together in demonstrations of weight {w:g}"]
+    seen = ", ".join(f"{RELATIONS[r].value} {f[r]:g}" for r in np.argsort(-f, kind="stable") if f[r] > 0)
+    lines.append(f"  observed: {seen or 'never'}")
+    lines += forbidden
+    both = prec[i, j] + prec[j, i]
+    if both:
+        counts = f"before/meets {prec[i, j]:g} vs after/met_by {prec[j, i]:g}"
+        if pre.mostly[i, j]:
+            minority = min(prec[i, j], prec[j, i]) / both
+            verdict = "removed as contradictory" if pre.removed[i, j] else "kept"
+            lines.append(f"  step 1: {counts}; minority {minority:.0%} (threshold {p.contradiction:.0%}): {verdict}")
+        else:
+            lines.append(f"  step 1: {counts}; not mostly precedence (or predominantly concurrent): no contradiction")
+    fixed = trace.fixed.network.fixed.get((min(i, j), max(i, j)))
+    if fixed is not None:
+        r = fixed if i < j else fixed.inverse
+        lines.append(f"  step {2 if r is Relation.MEETS else 3}: fixed {a} {r.value} {b}")
+    else:
+        share, best = pre.concurrent_share[i, j], RELATIONS[pre.concurrent[i, j]]
+        concurrent = f"{best.value} in {share:.0%}" if share > 0 else "no concurrent relation"
+        lines.append(f"  steps 2-3: meets in {pre.meets_share[i, j]:.0%}, {concurrent} of the demonstrations showing "
+                     f"both (fixed above {p.dominance:.0%}): nothing fixed")
+        rejected = [r for x, r, y in trace.fixed.discarded if (x, y) == (i, j)]
+        rejected += [r.inverse for x, r, y in trace.fixed.discarded if (x, y) == (j, i)]
+        if rejected:
+            lines.append(f"  step 3: {a} {rejected[0].value} {b} was predominant but contradicted relations fixed before")
+    sa, sb = structure.subtask_of(a), structure.subtask_of(b)
+    where = lambda ss: "/".join(f"{t.id} {t.name}" for t in ss)  # noqa: E731
+    common = [t for t in sa if t in sb]
+    if common:
+        lines.append(f"  step 4: both in subtask {where(common)}")
+    else:
+        closure = structure.precedence_graph(closure=True)
+        order = [(x.id, y.id) for x in sa for y in sb if closure.has_edge(x.id, y.id)]
+        order += [(y.id, x.id) for x in sa for y in sb if closure.has_edge(y.id, x.id)]
+        relation = " and ".join(f"{x} before {y}" for x, y in order) or "no order between them"
+        lines.append(f"  step 5: subtasks {where(sa)} and {where(sb)}: {relation}")
+    return "\n".join(lines) + "\n"
