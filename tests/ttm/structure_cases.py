@@ -48,14 +48,10 @@ def random_spec(rng: np.random.Generator) -> TaskSpec:
     subtasks = []
     for s in range(k):
         o = f"obj{s}"
-        actions = [
-            {"verb": "lift", "object": o, "duration": [1, 2]},
-            {"verb": "use", "object": o, "duration": [1.5, 3]},
-            {"verb": "place", "object": o, "duration": [1, 2]},
-        ]
+        thread = [("lift", [1, 2]), ("use", [1.5, 3]), ("place", [1, 2])]
+        actions = [{"verb": verb, "object": o, "duration": d} for verb, d in thread]
         constraints = [
-            {"from": f"lift {o}", "relation": "meets", "to": f"use {o}"},
-            {"from": f"use {o}", "relation": "meets", "to": f"place {o}"},
+            {"from": f"{x} {o}", "relation": "meets", "to": f"{y} {o}"} for (x, _), (y, _) in zip(thread, thread[1:])
         ]
         coupling = COUPLINGS[int(rng.integers(len(COUPLINGS)))] if rng.random() < 0.6 else None
         if coupling:
