@@ -1,8 +1,8 @@
 """JSON input for scenes with the guarantees of ``ttm.files`` (``robot_sim`` must not import ``ttm``).
 
 The same rules, kept in step by the tests that run both (``tests/robot_sim/test_sim_jsonfile.py``): a size
-limit, a nesting limit, duplicate keys and integers beyond float range refused; checked fields that name the
-key and show the value cut to :data:`SHOWN` characters.
+limit, a nesting limit, duplicate keys and integers beyond float range refused; checked numbers that name the
+key and show the value cut to :data:`SHOWN` characters (``robot_sim.scene`` checks its keys itself).
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import json
 import math
 import os
 import stat
-from typing import Any, Iterable
+from typing import Any
 
 MAX_BYTES = 16 * 2**20
 """The largest scene file read (bytes); a scene of a thousand objects is under 200 KB."""
@@ -109,21 +109,3 @@ def number(value: Any, key: str, low: float = -math.inf, high: float = math.inf,
         raise Invalid(f"{key} must be a number {' and '.join(filter(None, (lo, hi)))}, got {shown(value)}")
     return float(value)
 
-
-def fields(d: Any, required: Iterable[str] = (), optional: Iterable[str] = (), what: str = "an object") -> dict[str, Any]:
-    """``d``, checked to be a JSON object with every ``required`` key and no other key than ``optional``.
-
-    Raises:
-        Invalid: for another type, a missing key, or an unknown key (named, with the known ones).
-    """
-    required = tuple(required)
-    known = (*required, *optional)
-    if not isinstance(d, dict):
-        raise Invalid(f"expected {what}, got {shown(d)}")
-    for key in required:
-        if key not in d:
-            raise Invalid(f"missing key {key!r}")
-    unknown = [k for k in d if k not in known]
-    if unknown:
-        raise Invalid(f"unknown key {shown(unknown[0])} (known: {', '.join(known)})")
-    return d
