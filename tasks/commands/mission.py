@@ -1,6 +1,6 @@
-"""``ttm mission cleanup [--scene FILE] [--demos PATH...] [--seed N] [--record out.mp4|out.gif|DIR]
-[--camera both|overview|head] [--report run.html] [--tree-log run.jsonl] [--viewer [--viewer-exit]]
-[--json | --quiet]``: run the clean-up mission on the simulated robot.
+"""``ttm mission cleanup [--scene FILE | --random-scene SEED [--objects N]] [--demos PATH...] [--seed N]
+[--record out.mp4|out.gif|DIR] [--camera both|overview|head] [--report run.html] [--tree-log run.jsonl]
+[--viewer [--viewer-exit]] [--json | --quiet] [--skip-missing]``: run the clean-up mission on the simulated robot.
 
 Learns the temporal task model from the demonstrations (default: the 9 synthetic and the human one, which
 weighs 9), infers the constraints, prints the plan, builds the behaviour tree and runs it on the MuJoCo
@@ -29,6 +29,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("mission", choices=MISSIONS, help="the mission to run")
     p.add_argument("--scene", metavar="FILE", help="scene JSON (default: the paper's clean-up scene)")
     p.add_argument("--demos", nargs="+", metavar="PATH", help="demonstration files or folders (default: the clean-up demonstrations)")
+    p.add_argument("--random-scene", type=int, metavar="SEED",
+                   help="a random scene of this seed with its own demonstrations (tasks.cleanup.random_scene)")
+    p.add_argument("--objects", type=int, metavar="N", help="objects of the --random-scene (1-10; default: 2-10 drawn from SEED)")
     p.add_argument("--seed", type=int, help="jitter the object poses by up to 1 cm with this seed")
     p.add_argument("--record", metavar="OUT", help="film the run headless: out.gif, out.mp4 or a folder of PNG frames "
                    "(a folder is filled beside it and swapped in at the end)")
@@ -44,6 +47,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="print one JSON document instead of the plan, trees and summary")
     out.add_argument("--quiet", action="store_true", help="print only the summary")
+    p.add_argument("--skip-missing", action="store_true",
+                   help="leave out the subtasks of objects the scene lacks (default: refuse such demonstrations)")
     p.set_defaults(run=run)
 
 
@@ -128,34 +133,49 @@ def run(args: argparse.Namespace) -> int:
     from robot_sim.robot import Robot
     from robot_sim.scene import SceneError, load_scene
     from robot_sim.world import World
-    from tasks.cleanup import DEMONSTRATIONS, SCENE
+    from tasks.cleanup import DEMONSTRATIONS, SCENE, random_scene
+    from tasks.cleanup.doable import MissingObjects, NothingToDo
     from tasks.cleanup.mission import jitter, run_mission
     from tasks.cleanup.record import Recorder
     from tasks.report.page import Report, ReportFrames, structure_dict
     from tasks.report.timeline import Timeline
     from ttm.demonstration import load_demonstrations
     from ttm.errors import InputError
-    from ttm.files import write_atomic
+    from ttm.files import check_output, write_atomic
 
+    inputs = [args.scene or SCENE, *(args.demos or [DEMONSTRATIONS])]
+    film = args.record if args.record and args.record.lower().endswith((".gif", ".mp4")) else None
+    for flag, path in (("--tree-log", args.tree_log), ("--report", args.report), ("--record", film)):
+        if path:  # refused before the run, not after it
+            check_output(path, flag, inputs)
     if args.report and not args.report.lower().endswith((".html", ".htm")):
         raise UsageError(f"--report {args.report}: give an .html file")
     if args.report and not os.path.isdir(os.path.dirname(os.path.abspath(args.report))):
         raise UsageError(f"--report {args.report}: the folder {os.path.dirname(args.report)} does not exist")
-    demos = [d for path in (args.demos or [DEMONSTRATIONS]) for d in load_demonstrations(path)]
+    if args.random_scene is not None and args.scene:
+        raise UsageError("give either --scene or --random-scene")
+    if args.objects is not None and args.random_scene is None:
+        raise UsageError("--objects needs --random-scene SEED")
+    generated = None
+    if args.random_scene is not None:
+        try:
+            generated = random_scene(args.random_scene, args.objects)
+        except ValueError as e:
+            raise UsageError(str(e)) from None
+    if args.demos or generated is None:
+        demos = [d for path in (args.demos or [DEMONSTRATIONS]) for d in load_demonstrations(path)]
+    else:
+        demos = list(generated.demonstrations)
     if not demos:
         raise UsageError(f"--demos {' '.join(args.demos)}: no demonstrations found")
     timeline = Timeline()
     report = Report() if args.report else None
     recorder = Recorder(args.record, camera=args.camera, timeline=timeline) if args.record else None
     try:
-        scene = jitter(load_scene(args.scene or SCENE), args.seed)
+        scene = jitter(generated.scene if generated else load_scene(args.scene or SCENE), args.seed)
         robot = Robot(World(scene))  # building the world checks the object names against the robot's
     except SceneError as e:
         raise InputError(str(e)) from None
-    absent = sorted({seg.object for d in demos for track in d.tracks.values() for seg in track if seg.object} - set(scene.names))
-    if absent:  # the robot will simply not see them; most likely demonstrations of another scene
-        print(f"ttm mission: warning: the demonstrations handle objects the scene does not have: {', '.join(absent)}",
-              file=sys.stderr)
     frames = ReportFrames(flag=f"--report {args.report}") if report else None
     callbacks = [c for c in (recorder, frames) if c is not None]
     for c in callbacks:  # OpenGL starts now: a backend that cannot is one line before the run, not a traceback after it
@@ -180,9 +200,12 @@ def run(args: argparse.Namespace) -> int:
     try:
         result = run_mission(scene, demos, robot=robot, tree_log=args.tree_log, on_tick=on_tick if callbacks else None,
                              on_record=on_record, on_tree_change=on_tree_change if verbose else None,
-                             on_plan=(lambda s: print(plan(s), flush=True)) if verbose else None)
+                             on_plan=(lambda s: print(plan(s), flush=True)) if verbose else None,
+                             skip_missing=args.skip_missing)
     except TreeBuildError as e:
         raise InputError(f"{', '.join(map(str, args.demos or [DEMONSTRATIONS]))}: {e}") from None
+    except (MissingObjects, NothingToDo) as e:  # name both: either may be the wrong one
+        raise InputError(f"{', '.join(map(str, args.demos or [DEMONSTRATIONS]))} in {args.scene or SCENE}: {e}") from None
     except BaseException:
         if recorder:
             recorder.abort()
@@ -198,8 +221,13 @@ def run(args: argparse.Namespace) -> int:
         write_atomic(args.report, report.html(summary, structure_dict(result.structure), frames.frames if frames else [],
                                               title=f"ttm mission cleanup: {'SUCCEEDED' if result.success else 'FAILED'}"))
     if args.json:
-        print(json.dumps(result.to_dict(), indent=2))
+        doc = result.to_dict()
+        if generated is not None:
+            doc["random_scene"] = generated.summary()
+        print(json.dumps(doc, indent=2))
     else:
+        if generated is not None:
+            print(f"random scene {generated.seed}: {json.dumps(generated.summary())}")
         print(_summary(result))
         if written:
             print(f"recorded {recorder.count} frames to {written}")
