@@ -48,16 +48,10 @@ def _resting(scene, seconds: float) -> float:
     return time.perf_counter() - start
 
 
-def _pictures(scene, demos) -> list[str]:
-    from tasks.cleanup.record import Recorder, frame_strip, strip_moments
-    from tasks.report.timeline import Timeline
+def _pictures() -> list[str]:
+    from tasks.report.pictures import film
 
-    timeline = Timeline()
-    recorder = Recorder(DOCS / "cleanup.gif", fps=5, speed=3, width=320, height=240, timeline=timeline)
-    run_mission(scene, demos, on_tick=recorder, on_record=timeline.add)
-    recorder.write()
-    strip = frame_strip(recorder, strip_moments(timeline), DOCS / "cleanup_strip.png")
-    return [str(p.relative_to(DOCS.parent)) for p in (strip, DOCS / "cleanup.gif")]
+    return [str(p.relative_to(DOCS.parent)) for p in film(DOCS)]
 
 
 def run(quick: bool) -> list[Row]:
@@ -85,5 +79,5 @@ def run(quick: bool) -> list[Row]:
         Row("mission outcome", "success" if mission.success else f"FAILED: {mission.message}", "success", mission.success),
     ]
     if not quick:
-        rows.append(Row("pictures", ", ".join(_pictures(scene, demos)), "", None))
+        rows.append(Row("pictures", ", ".join(_pictures()), "", None))
     return rows

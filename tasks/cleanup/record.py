@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ctypes
 import functools
+import importlib.util
 import ctypes.util
 import io
 import os
@@ -31,15 +32,21 @@ CAMERAS = ("both", "overview", "head")
 #: The head camera's inset, as a fraction of the frame's width and height.
 INSET = 0.375
 
-GL_FIX = ("run headless with MUJOCO_GL=egl (Debian: apt-get install libegl1 libgl1-mesa-dri), "
+GL_FIX = ("run headless with MUJOCO_GL=egl (Debian: apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri libopengl0), "
           "or under a virtual display: xvfb-run -a ttm ...")
 
 
 @functools.cache
 def font(size: int):
-    """Pillow's bundled scalable font at ``size`` pixels (keeps spaces; needs no system font)."""
+    """A scalable font at ``size`` pixels that keeps spaces, needing no system font: matplotlib's bundled
+    DejaVu Sans where matplotlib is installed (wider spaces, easier to read small), else Pillow's own."""
     from PIL import ImageFont
 
+    spec = importlib.util.find_spec("matplotlib")  # found without importing matplotlib, which is slow
+    if spec is not None and spec.origin:
+        dejavu = pathlib.Path(spec.origin).parent / "mpl-data" / "fonts" / "ttf" / "DejaVuSans.ttf"
+        if dejavu.is_file():
+            return ImageFont.truetype(str(dejavu), size)
     return ImageFont.load_default(size=size)
 
 

@@ -199,7 +199,7 @@ def run(args: argparse.Namespace) -> int:
     verbose = not (args.json or args.quiet)
     try:
         result = run_mission(scene, demos, robot=robot, tree_log=args.tree_log, on_tick=on_tick if callbacks else None,
-                             on_record=on_record, on_tree_change=on_tree_change if verbose else None,
+                             on_record=on_record if recorder or viewer or report else None, on_tree_change=on_tree_change if verbose else None,
                              on_plan=(lambda s: print(plan(s), flush=True)) if verbose else None,
                              skip_missing=args.skip_missing)
     except TreeBuildError as e:
@@ -237,8 +237,10 @@ def run(args: argparse.Namespace) -> int:
             print(f"report: {args.report} (open it in a browser)")
     if viewer is not None and not args.viewer_exit:
         print("the viewer stays open: close its window to exit", file=sys.stderr, flush=True)
-        viewer.wait()
-        viewer.close()
+        try:
+            viewer.wait()
+        finally:  # also on Ctrl-C or SIGTERM: a viewer left to atexit hangs the exit
+            viewer.close()
     return 0 if result.success else 1
 
 

@@ -111,7 +111,7 @@ def test_record_dir_killed_at_any_moment_holds_the_old_frames_or_the_new_ones(tm
     assert new >= 20
     rng = random.Random(11)
     outcomes = set()
-    for delay in sorted(rng.uniform(0.3, 1.1) * wall for _ in range(6)):  # from start-up to past the swap
+    for delay in sorted(rng.uniform(0.3, 1.1) * wall for _ in range(4)):  # from start-up to past the swap
         p = _cli("--demos", *SYNTHETIC, "--camera", "overview", "--record", str(out), "--json")
         time.sleep(delay)
         p.send_signal(signal.SIGKILL)

@@ -22,9 +22,18 @@ CHROMIUM, DRIVER = shutil.which("chromium"), shutil.which("chromedriver")
 def default_run(tmp_path_factory):
     """The default mission, run once with a report, a tick log and a recording."""
     out = tmp_path_factory.mktemp("report")
-    code = main(["mission", "cleanup", "--report", str(out / "run.html"), "--tree-log", str(out / "run.jsonl"),
-                 "--record", str(out / "frames"), "--camera", "overview", "--quiet"])
+    code = main(["mission", "cleanup", "--report", str(out / "run.html"), "--tree-log", str(out / "run.jsonl"), "--quiet"])
     assert code == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def deadlock_run(tmp_path_factory):
+    """The 2 s deadlock of the synthetic demonstrations, with a tick log and a folder of frames."""
+    out = tmp_path_factory.mktemp("deadlock")
+    code = main(["mission", "cleanup", "--demos", *SYNTHETIC, "--tree-log", str(out / "run.jsonl"),
+                 "--record", str(out / "frames"), "--quiet"])
+    assert code == 1
     return out
 
 
@@ -56,13 +65,25 @@ def test_the_timeline_agrees_with_the_mission_attempts(default_run, capsys):
         assert span.end == pytest.approx(a["sim_time"], abs=0.05)
 
 
-def test_report_from_a_tick_log_and_a_recording(default_run, tmp_path, capsys):
+def test_report_from_a_tick_log(default_run, tmp_path, capsys):
     out = tmp_path / "again.html"
-    assert main(["report", str(default_run / "run.jsonl"), "--record", str(default_run / "frames"), "-o", str(out)]) == 0
-    assert "4 attempts" in capsys.readouterr().out
+    assert main(["report", str(default_run / "run.jsonl"), "-o", str(out)]) == 0
+    assert "4 attempts, 0 frames" in capsys.readouterr().out
     data = _data(out)
-    assert len(data["spans"]) == 4 and data["frames"] and data["summary"]["success"] is True
+    assert len(data["spans"]) == 4 and data["summary"]["success"] is True
     assert [s["name"] for s in data["structure"]["subtasks"]] == ["cereal_bars", "soy_milk", "rusk"]
+    assert data["structure"]["precedence"] == [["soy_milk", "rusk"]]
+
+
+def test_report_from_a_tick_log_and_its_recording(deadlock_run, tmp_path, capsys):
+    out = tmp_path / "deadlock.html"
+    assert main(["report", str(deadlock_run / "run.jsonl"), "--record", str(deadlock_run / "frames"), "-o", str(out)]) == 0
+    data = _data(out)
+    recorded = len(list((deadlock_run / "frames").glob("frame_*.png")))
+    assert len(data["frames"]) == -(-recorded // 2)  # every other frame of 10 per second: 5 per second
+    assert [f["t"] for f in data["frames"][:3]] == [0.0, 0.2, 0.4]
+    assert [(s["outcome"], s["reason"]) for s in data["spans"]] == [("failure", "not visible")] * 3
+    assert data["summary"]["success"] is False and data["summary"]["message"].startswith("deadlock: cereal_bars failed 3 times")
 
 
 @pytest.mark.parametrize("argv, message", [
