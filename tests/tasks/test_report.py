@@ -4,7 +4,6 @@
 import json
 import pathlib
 import re
-import shutil
 
 import numpy as np
 import pytest
@@ -15,7 +14,6 @@ from tasks.cli import main
 from tasks.report.timeline import Timeline
 
 SYNTHETIC = sorted(str(p) for p in DEMONSTRATIONS.glob("synthetic_*.json"))
-CHROMIUM, DRIVER = shutil.which("chromium"), shutil.which("chromedriver")
 
 
 @pytest.fixture(scope="module")
@@ -101,17 +99,11 @@ def test_bad_report_input_is_one_line_exit_2(default_run, tmp_path, capsys, argv
 
 @pytest.fixture(scope="module")
 def browser():
-    if not (CHROMIUM and DRIVER):
-        pytest.skip("needs Debian's chromium and chromium-driver (apt-get install chromium chromium-driver)")
-    webdriver = pytest.importorskip("selenium.webdriver", reason="needs selenium (pip install selenium)")
-    from selenium.webdriver.chrome.service import Service
+    from tasks.report.browser import chromium, missing
 
-    options = webdriver.ChromeOptions()
-    options.binary_location = CHROMIUM
-    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--window-size=1400,1600"):
-        options.add_argument(flag)
-    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
-    driver = webdriver.Chrome(service=Service(DRIVER), options=options)
+    if missing():
+        pytest.skip(missing())
+    driver = chromium()
     yield driver
     driver.quit()
 
