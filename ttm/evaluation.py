@@ -29,10 +29,7 @@ violate one true constraint (generated from the dataset's spec with that constra
 
 from __future__ import annotations
 
-import concurrent.futures
 import math
-import multiprocessing
-import os
 import pathlib
 from collections import Counter
 from dataclasses import dataclass, field, fields, replace
@@ -46,6 +43,7 @@ from ttm.errors import InputError
 from ttm.files import read_json
 from ttm.inference import infer
 from ttm.model import TemporalTaskModel
+from ttm.parallel import Executor, LocalExecutor
 from ttm.structure import FixedRelation, TaskStructure
 from ttm.synthetic import SpecError, TaskSpec, demonstrate, load_spec, random_variant
 
@@ -519,16 +517,9 @@ def _aggregate(results: Sequence[ScenarioResult]) -> dict[str, Curve]:
     }
 
 
-_WORKER: dict[str, Any] = {}
-
-
-def _init_worker(demos, obs, truth, margin, params) -> None:
-    _WORKER.update(demos=demos, obs=obs, truth=truth, margin=margin, params=params)
-
-
-def _worker_scenario(order: np.ndarray) -> ScenarioResult:
-    w = _WORKER
-    return run_scenario(w["demos"], w["obs"], w["truth"], order, w["margin"], w["params"])
+def _scenario(shared: tuple, order: np.ndarray) -> ScenarioResult:
+    demos, obs, truth, margin, params = shared  # prepared once, sent to each worker once
+    return run_scenario(demos, obs, truth, order, margin, params)
 
 
 def evaluate(
@@ -540,6 +531,7 @@ def evaluate(
     params: dict[str, float] | None = None,
     workers: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    executor: Executor | None = None,
 ) -> Evaluation:
     """Run ``scenarios`` learning scenarios over the (noisy) dataset for every method.
 
@@ -552,6 +544,8 @@ def evaluate(
         params: inference parameters for :func:`ttm.inference.infer`.
         workers: processes (default: the machine's cores, at most the scenario count); 1 runs in-process.
         progress: called with (scenarios done, scenarios) as they finish.
+        executor: runs the scenarios (default: a :class:`~ttm.parallel.LocalExecutor` of ``workers``); the
+            result does not depend on it.
 
     Raises:
         InputError: for fewer than one scenario, a negative seed or an unusable noise setting.
@@ -564,22 +558,12 @@ def evaluate(
     obs = Observations.of(demos, margin)
     truth = Truth.of(dataset.truth)
     orders = [scenario_order(len(demos), seed, k) for k in range(scenarios)]
-    workers = max(1, min(workers or os.cpu_count() or 1, scenarios))
-    results: list[ScenarioResult] = []
-    if workers == 1:
-        for k, order in enumerate(orders):
-            results.append(run_scenario(demos, obs, truth, order, margin, params))
-            if progress:
-                progress(k + 1, scenarios)
-    else:
-        # fork shares the prepared data with the workers for free; elsewhere they get a pickled copy
-        methods = multiprocessing.get_all_start_methods()
-        ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-        with concurrent.futures.ProcessPoolExecutor(
-            workers, mp_context=ctx, initializer=_init_worker, initargs=(demos, obs, truth, margin, params)
-        ) as pool:
-            for k, r in enumerate(pool.map(_worker_scenario, orders, chunksize=max(1, scenarios // (25 * workers)))):
-                results.append(r)
-                if progress:
-                    progress(k + 1, scenarios)
+    results: list[ScenarioResult | None] = [None] * scenarios
+    runner = executor or LocalExecutor(workers)
+    for k, out in enumerate(runner.map(_scenario, (demos, obs, truth, margin, params), orders)):
+        if out.error:
+            raise RuntimeError(f"scenario {out.index} of {dataset.name} was lost: {out.error}")
+        results[out.index] = out.value
+        if progress:
+            progress(k + 1, scenarios)
     return Evaluation(dataset.name, scenarios, _aggregate(results), seed, noise)

@@ -1,11 +1,13 @@
-"""``ttm eval DATASET... [--scenarios N] [--seed S] [--noise K=V,...] [--plot FILE.png] [--json FILE]``:
+"""``ttm eval DATASET... [--scenarios N] [--seed S] [--noise K=V,...] [--plot FILE.png] [--json FILE]
+[--workers K | --ray [ADDRESS]]``:
 learning curves against ground truth (the paper's Fig. 3 and 4) for the model and two baselines.
 
 DATASET is ``motor_disassembly``, ``muesli`` (the datasets shipped in ``tasks/``) or any folder with
 demonstrations and a ``ground_truth.json``. Every scenario starts from one random demonstration and adds
 the unseen ones one at a time, inferring after each; the version-space precedence graph and the naive
 most-frequent relation run on the same scenarios and the same (noisy) data. Scenarios run in processes
-(``--workers``, default: every core).
+(``--workers``, default: every core) or on Ray (``--ray``: a local Ray, ``--ray ADDRESS``: a cluster),
+with the same result.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import time
 import tasks
 from tasks.cli import UsageError
 from tasks.commands.infer import add_inference_flags, inference_params
+from tasks.sweep.command import executor
 from ttm.allen import DEFAULT_MARGIN
 from ttm.evaluation import METHODS, Evaluation, Noise, check_noise, evaluate, load_dataset
 from ttm.files import write_atomic
@@ -40,7 +43,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "segment), errors=FRACTION (demonstrations violating a true constraint), e.g. errors=0.1")
     p.add_argument("--plot", metavar="FILE.png", help="write Fig. 3 (per dataset) and Fig. 4 (all datasets) here")
     p.add_argument("--json", metavar="FILE", help="write the curves here (one object per dataset; an array for several)")
-    p.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
+    engine = p.add_mutually_exclusive_group()
+    engine.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
+    engine.add_argument("--ray", nargs="?", const="", metavar="ADDRESS",
+                        help="run on Ray: a local one, or the cluster at ADDRESS (e.g. auto); needs the ray extra")
     p.add_argument("--margin", type=float, default=DEFAULT_MARGIN,
                    help=f"soft Allen margin in seconds (default {DEFAULT_MARGIN})")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -84,12 +90,17 @@ def run(args: argparse.Namespace) -> int:
     for ds in datasets:  # before any evaluation runs, not after the first dataset's
         check_noise(ds, noise)
     results = []
-    for ds in datasets:
-        bar = None if args.quiet else ProgressBar(ds.name)
-        t0 = time.perf_counter()
-        ev = evaluate(ds, args.scenarios, args.seed, noise, args.margin, params, args.workers, bar)
-        print(summary(ev, len(ds.demonstrations), time.perf_counter() - t0))
-        results.append(ev)
+    runner = executor(args) if args.ray is not None else None
+    try:
+        for ds in datasets:
+            bar = None if args.quiet else ProgressBar(ds.name)
+            t0 = time.perf_counter()
+            ev = evaluate(ds, args.scenarios, args.seed, noise, args.margin, params, args.workers, bar, runner)
+            print(summary(ev, len(ds.demonstrations), time.perf_counter() - t0))
+            results.append(ev)
+    finally:
+        if runner is not None:
+            runner.close()
     if args.json:
         docs = [ev.to_dict() for ev in results]
         write_atomic(args.json, json.dumps(docs[0] if len(docs) == 1 else docs, indent=1) + "\n")

@@ -17,13 +17,14 @@ import time
 
 from tasks.cli import UsageError
 
-MISSIONS = ("cleanup",)
-
-
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("mission", help="run a mission on the simulated bimanual robot",
-                       description=__doc__.split(":", 1)[1].strip())
-    p.add_argument("mission", choices=MISSIONS, help="the mission to run")
+    from tasks.sweep.command import register as register_sweep
+
+    missions = sub.add_parser("mission", help="run a mission on the simulated bimanual robot, or a sweep of many",
+                              description="run a mission on the simulated bimanual robot, or a sweep of many"
+                              ).add_subparsers(dest="mission", required=True, metavar="MISSION")
+    p = missions.add_parser("cleanup", help="the clean-up mission (the paper's Section V-C)",
+                            description=__doc__.split(":", 1)[1].strip())
     p.add_argument("--scene", metavar="FILE", help="scene JSON (default: the paper's clean-up scene)")
     p.add_argument("--demos", nargs="+", metavar="PATH", help="demonstration files or folders (default: the clean-up demonstrations)")
     p.add_argument("--seed", type=int, help="jitter the object poses by up to 1 cm with this seed")
@@ -32,6 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--viewer", action="store_true", help="watch in MuJoCo's passive viewer (needs a display)")
     p.add_argument("--json", action="store_true", help="print one JSON document instead of trees and a summary")
     p.set_defaults(run=run)
+    register_sweep(missions)
 
 
 def _viewer(robot):

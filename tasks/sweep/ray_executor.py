@@ -1,0 +1,97 @@
+"""The :class:`ttm.parallel.Executor` protocol on Ray (``pip install -e '.[ray]'``).
+
+What is shared goes into the object store once (``ray.put``); items go in batches of about 10 per
+``@ray.remote`` task; results stream back in completion order (``ray.wait``). A task whose worker died is
+run again by Ray (``max_retries``); the executor counts those tasks. Nothing else is scheduled here.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any, Callable, Iterator, Sequence
+
+from ttm.parallel import Outcome, batches, run_batch
+
+#: Items per task: large enough to hide the per-task cost, small enough to balance over workers.
+BATCH = 10
+#: Times Ray runs a task again after its worker died.
+MAX_RETRIES = 3
+
+
+class RayUnavailable(RuntimeError):
+    """Ray is not installed."""
+
+
+def _attempt() -> int:
+    """This task's attempt number (0 the first time): Ray knows it, but only its core worker says it."""
+    import ray._private.worker
+
+    return ray._private.worker.global_worker.core_worker.get_current_task_attempt_number()
+
+
+def _task(fn: Callable[[Any, Any], Any], shared: Any, items: Sequence[Any]) -> tuple[int, list[Any]]:
+    return _attempt(), run_batch(fn, shared, items)
+
+
+class RayExecutor:
+    """Runs batches as Ray tasks on a local Ray or a cluster.
+
+    Args:
+        address: None starts a local Ray (``ray.init()``); ``"auto"`` or ``"ray://host:10001"`` or
+            ``"host:6379"`` joins a running cluster. When Ray is already initialised (a test's session)
+            it is used as it is and left running.
+        num_cpus: CPUs of a local Ray (default: the machine's).
+        batch: items per task.
+        max_retries: see :data:`MAX_RETRIES`.
+
+    Raises:
+        RayUnavailable: when Ray is not installed.
+    """
+
+    def __init__(self, address: str | None = None, *, num_cpus: int | None = None, batch: int = BATCH,
+                 max_retries: int = MAX_RETRIES):
+        try:
+            import ray
+        except ImportError:
+            raise RayUnavailable("Ray is not installed: pip install -e '.[ray]'") from None
+        self._ray, self.batch, self.max_retries, self.retried = ray, batch, max_retries, 0
+        self._started = not ray.is_initialized()
+        if self._started:
+            local = {"num_cpus": num_cpus, "include_dashboard": False} if address is None else {}
+            ray.init(address=address, logging_level=logging.WARNING, **local)
+        self._remote = ray.remote(max_retries=max_retries)(_task)
+
+    def close(self) -> None:
+        """Shut Ray down if this executor started it."""
+        if self._started and self._ray.is_initialized():
+            self._ray.shutdown()
+
+    def __enter__(self) -> "RayExecutor":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def map(self, fn: Callable[[Any, Any], Any], shared: Any, items: Sequence[Any]) -> Iterator[Outcome]:
+        ray = self._ray
+        self.retried = 0
+        ref = ray.put(shared)  # once, not once per task
+        pending = {self._remote.remote(fn, ref, [items[i] for i in part]): part for part in batches(len(items), self.batch)}
+        try:
+            while pending:
+                done, _ = ray.wait(list(pending), num_returns=1)
+                part = pending.pop(done[0])
+                try:
+                    attempt, values = ray.get(done[0])
+                except ray.exceptions.RayTaskError:  # fn raised: the caller's business, as in every executor
+                    raise
+                except ray.exceptions.RayError as e:  # retries used up (worker, node or object lost)
+                    for i in part:
+                        yield Outcome(i, error=f"{type(e).__name__} after {self.max_retries} retries")
+                    continue
+                self.retried += attempt > 0
+                for i, value in zip(part, values):
+                    yield Outcome(i, value)
+        finally:  # stopped early (an error, ^C): leave no tasks running on the cluster
+            for r in pending:
+                ray.cancel(r)

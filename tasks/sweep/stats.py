@@ -1,0 +1,123 @@
+"""Statistics of a sweep: success rate with its Wilson interval, failures by first reason, success by object
+count, by number of deferrals, and the wall-time distribution. Plain functions over records."""
+
+from __future__ import annotations
+
+import math
+import typing
+from collections import defaultdict
+from dataclasses import dataclass
+
+from tasks.sweep.sweep import Record
+
+#: Reasons that mean "wait until the world changes" (the robot's vocabulary): a subtask failing with one of
+#: these is deferred without having done anything wrong, so they explain a failed mission only when no
+#: real failure does.
+WAIT_PREFIXES = ("not visible", "blocked")
+
+
+def wilson(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """The Wilson score interval of a binomial proportion (95% for the default ``z``); (0, 1) for ``n`` 0."""
+    if n == 0:
+        return 0.0, 1.0
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z / (1 + z * z / n) * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def failed_attempts(mission: dict[str, typing.Any]) -> list[dict[str, typing.Any]]:
+    return [a for a in mission.get("attempts", []) if a.get("status") != "success"]
+
+
+def deferrals(record: Record) -> int:
+    """How often the mission's selector deferred a subtask: its attempts that did not succeed."""
+    return len(failed_attempts(record.mission))
+
+
+def first_reason(record: Record) -> str:
+    """Why a failed mission failed, as a group: the first real failure of its attempts (wait reasons
+    only when there is no other), without the object it names (``blocked: soy_milk on top`` is
+    ``blocked``); without failed attempts, the head of its message (``timeout``, ``error``), or ``not in
+    the box`` when every subtask succeeded but an object is not in the box. Empty for a success."""
+    if record.success:
+        return ""
+    failures = failed_attempts(record.mission)
+    real = [a for a in failures if not str(a.get("reason", "")).startswith(WAIT_PREFIXES)]
+    if real or failures:
+        reason = str((real or failures)[0].get("reason", "")) or "failure without a reason"
+        return reason.split(":", 1)[0]
+    message = str(record.mission.get("message", ""))
+    head = message.split(":", 1)[0]
+    return head if ":" in message else "not in the box"
+
+
+@dataclass(frozen=True)
+class Rate:
+    """Successes out of n, with the 95% Wilson interval."""
+
+    successes: int
+    n: int
+
+    @property
+    def rate(self) -> float:
+        return self.successes / self.n if self.n else 0.0
+
+    @property
+    def interval(self) -> tuple[float, float]:
+        return wilson(self.successes, self.n)
+
+
+@dataclass(frozen=True)
+class DeferralRow:
+    """Missions with one number of deferrals: how many, how many succeeded, mean simulated time and attempts."""
+
+    deferrals: int
+    rate: Rate
+    sim_time_s: float
+    attempts: float
+
+
+@dataclass(frozen=True)
+class Statistics:
+    """Everything the summary, the plot and the report show.
+
+    Attributes:
+        overall: successes out of all missions.
+        reasons: failed missions per first reason, most frequent first, each with its records.
+        by_objects: success per object count.
+        by_deferrals: per number of deferrals.
+        wall_times: sorted wall-clock seconds per mission.
+        errors: missions that raised or were lost.
+    """
+
+    overall: Rate
+    reasons: list[tuple[str, list[Record]]]
+    by_objects: dict[int, Rate]
+    by_deferrals: list[DeferralRow]
+    wall_times: list[float]
+    errors: int
+
+
+def statistics(records: typing.Sequence[Record]) -> Statistics:
+    """The statistics of a sweep's records."""
+    failed: dict[str, list[Record]] = defaultdict(list)
+    for r in records:
+        if not r.success:
+            failed[first_reason(r)].append(r)
+    reasons = sorted(failed.items(), key=lambda kv: (-len(kv[1]), kv[0]))
+    by_objects = {n: Rate(sum(r.success for r in rs), len(rs)) for n, rs in sorted(_group(records, lambda r: r.objects).items())}
+    rows = []
+    for d, rs in sorted(_group(records, deferrals).items()):
+        rows.append(DeferralRow(d, Rate(sum(r.success for r in rs), len(rs)),
+                                sum(r.mission.get("sim_time_s", 0.0) for r in rs) / len(rs),
+                                sum(len(r.mission.get("attempts", [])) for r in rs) / len(rs)))
+    return Statistics(Rate(sum(r.success for r in records), len(records)), reasons, by_objects, rows,
+                      sorted(r.wall_time_s for r in records), sum(r.error for r in records))
+
+
+def _group(records: typing.Iterable[Record], key: typing.Callable[[Record], int]) -> dict[int, list[Record]]:
+    out: dict[int, list[Record]] = defaultdict(list)
+    for r in records:
+        out[key(r)].append(r)
+    return out
