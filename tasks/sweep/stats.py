@@ -38,8 +38,8 @@ def deferrals(record: Record) -> int:
 def first_reason(record: Record) -> str:
     """Why a failed mission failed, as a group: the first real failure of its attempts (wait reasons
     only when there is no other), without the object it names (``blocked: soy_milk on top`` is
-    ``blocked``); without failed attempts, the head of its message (``timeout``, ``error``), or ``not in
-    the box`` when every subtask succeeded but an object is not in the box. Empty for a success."""
+    ``blocked``); without failed attempts, the head of its message (``timeout``, ``error``, ``deadlock``),
+    or ``not in the box`` when every subtask succeeded but an object is not in the box. Empty for a success."""
     if record.success:
         return ""
     failures = failed_attempts(record.mission)
@@ -47,9 +47,8 @@ def first_reason(record: Record) -> str:
     if real or failures:
         reason = str((real or failures)[0].get("reason", "")) or "failure without a reason"
         return reason.split(":", 1)[0]
-    message = str(record.mission.get("message", ""))
-    head = message.split(":", 1)[0]
-    return head if ":" in message else "not in the box"
+    head = str(record.mission.get("message", "")).split(":", 1)[0]
+    return head if head in ("timeout", "error", "deadlock") else "not in the box"
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,180 @@
+"""``ttm mission sweep`` on local processes: statistics, the ttm-sweep/1 file, the report's re-run commands,
+one raising mission among good ones, and bad input."""
+
+import json
+import shlex
+import shutil
+
+import pytest
+
+from tasks.cleanup import DEMONSTRATIONS, SCENE
+from tasks.cli import main
+from tasks.sweep.stats import first_reason, statistics, wilson
+from tasks.sweep.sweep import Parameters, Record, Sweep, plan_sweep, run_sweep
+from ttm.parallel import LocalExecutor
+
+FIVE = SCENE.parent / "examples" / "five_objects"
+
+
+@pytest.mark.parametrize("k, n, lo, hi", [(5, 10, 0.2366, 0.7634), (0, 10, 0.0, 0.2775), (10, 10, 0.7225, 1.0),
+                                          (81, 100, 0.7222, 0.8749)])
+def test_wilson_interval_matches_the_published_values(k, n, lo, hi):
+    a, b = wilson(k, n)
+    assert a == pytest.approx(lo, abs=1e-4) and b == pytest.approx(hi, abs=1e-4)
+
+
+def _record(attempts, success=False, message="deadlock: x", objects=3, index=0):
+    mission = {"success": success, "message": message, "attempts": attempts, "sim_time_s": 10.0}
+    return Record(index, 1, objects, None, {}, mission, 0.5)
+
+
+def _attempt(status, reason=""):
+    return {"subtask": "s", "object": "o", "hand": "right", "status": status, "reason": reason, "sim_time": 1.0}
+
+
+def test_first_reason_prefers_a_real_failure_to_waiting_and_drops_the_object():
+    waited = _record([_attempt("failure", "not visible"), _attempt("failure", "slipped"), _attempt("failure", "timeout")])
+    assert first_reason(waited) == "slipped"
+    assert first_reason(_record([_attempt("failure", "blocked: soy_milk on top")])) == "blocked"
+    assert first_reason(_record([], message="timeout: the mission did not end within 120 simulated s")) == "timeout"
+    assert first_reason(_record([_attempt("success")], message="all 3 subtasks done: a, b, c")) == "not in the box"
+    assert first_reason(_record([_attempt("success")], success=True)) == ""
+
+
+def test_statistics_group_by_objects_and_deferrals():
+    records = [_record([_attempt("success")], True, objects=2, index=0),
+               _record([_attempt("failure", "not visible"), _attempt("success")], True, objects=2, index=1),
+               _record([_attempt("failure", "slipped")], objects=3, index=2)]
+    s = statistics(records)
+    assert (s.overall.successes, s.overall.n) == (2, 3)
+    assert {k: (r.successes, r.n) for k, r in s.by_objects.items()} == {2: (2, 2), 3: (0, 1)}
+    assert [(row.deferrals, row.rate.successes, row.rate.n, row.attempts) for row in s.by_deferrals] == [
+        (0, 1, 1, 1.0), (1, 1, 2, 1.5)]
+    assert [(reason, [r.index for r in rs]) for reason, rs in s.reasons] == [("slipped", [2])]
+
+
+@pytest.fixture(scope="module")
+def scene_dir(tmp_path_factory):
+    """Two scene files: the paper's clean-up scene and the five-object example with its demonstrations."""
+    root = tmp_path_factory.mktemp("scenes")
+    shutil.copy(SCENE, root / "cleanup.json")
+    shutil.copytree(FIVE, root / "five_objects")
+    return root
+
+
+def test_the_same_missions_on_one_and_on_two_processes(scene_dir):
+    plan = plan_sweep(Parameters(4, seed=3, scene_dir=str(scene_dir)))
+    assert [m.scene_file.endswith(("cleanup.json", "scene.json")) for m in plan.missions] == [True] * 4
+    assert len({m.seed for m in plan.missions}) == 4  # four jitters
+    one = run_sweep(plan, LocalExecutor(1))
+    two = run_sweep(plan, LocalExecutor(2, batch=1))
+    assert [r.outcome() for r in one.records] == [r.outcome() for r in two.records]
+    assert [r.index for r in two.records] == [0, 1, 2, 3]
+    assert {r.objects for r in one.records} == {3, 5}
+    assert all(r.wall_time_s > 0 for r in one.records)
+
+
+def test_json_round_trips_and_from_prints_the_same_summary(scene_dir, tmp_path, capsys):
+    out = tmp_path / "sweep.json"
+    assert main(["mission", "sweep", "--scene-dir", str(scene_dir), "--workers", "1", "--json", str(out)]) == 0
+    printed = capsys.readouterr().out
+    doc = json.loads(out.read_text())
+    assert doc["format"] == "ttm-sweep/1" and doc["parameters"]["scenes"] == 2 and doc["parameters"]["objects"] is None
+    assert [r["seed"] for r in doc["records"]] == [None, None]  # each file once, as it is
+    assert set(doc["records"][0]) >= {"seed", "scene", "mission", "wall_time_s"}
+    assert doc["records"][0]["scene"]["names"] == ["rusk", "soy_milk", "cereal_bars"]
+    assert Sweep.load(out).to_dict() == doc
+    assert "success: 2/2 = 100.0% (95% Wilson interval 34.2%-100.0%)" in printed
+    assert main(["mission", "sweep", "--from", str(out)]) == 0
+    assert capsys.readouterr().out == printed
+
+
+@pytest.fixture(scope="module")
+def failing(tmp_path_factory):
+    """The clean-up scene learnt from the 9 synthetic demonstrations alone (a deadlock: the paper's
+    initial plan), and a scene whose demonstrations need a skill the robot lacks (the mission raises)."""
+    root = tmp_path_factory.mktemp("failing")
+    synthetic = root / "synthetic"
+    synthetic.mkdir()
+    for f in DEMONSTRATIONS.glob("synthetic_*.json"):
+        shutil.copy(f, synthetic / f.name)
+    bad = root / "scenes" / "unskilled"
+    (bad / "demonstrations").mkdir(parents=True)
+    shutil.copy(SCENE, bad / "scene.json")
+    shutil.copy(SCENE, root / "scenes" / "cleanup.json")
+    demo = json.loads((DEMONSTRATIONS / "synthetic_1.json").read_text())
+    demo["tracks"]["right"][0]["action"] = "push"
+    (bad / "demonstrations" / "push.json").write_text(json.dumps(demo))
+    return root
+
+
+def test_a_failed_mission_in_the_report_is_rerun_exactly_by_its_command(failing, tmp_path, capsys):
+    report, plot, out = tmp_path / "r.html", tmp_path / "f.png", tmp_path / "s.json"
+    code = main(["mission", "sweep", "--scene-dir", str(SCENE.parent), "--scenes", "2", "--demos",
+                 str(failing / "synthetic"), "--workers", "2", "--report", str(report), "--plot", str(plot),
+                 "--json", str(out)])
+    assert code == 0
+    printed = capsys.readouterr().out
+    assert "success: 0/2" in printed and "not visible" in printed
+    sweep = Sweep.load(out)
+    page = report.read_text()
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    for r in sweep.records:
+        assert first_reason(r) == "not visible" and r.mission["message"].startswith("deadlock")
+        assert f'id="mission-{r.index}"' in page
+        command = r.rerun()
+        assert f"<code>{command}</code>" in page.replace("&#x27;", "'")
+        words = shlex.split(command)
+        assert words[:3] == ["ttm", "mission", "cleanup"] and "--seed" in words and "--demos" in words
+        assert main(words[1:] + ["--json"]) == 1
+        again = json.loads(capsys.readouterr().out)
+        assert {k: v for k, v in again.items() if k != "wall_time_s"} == r.outcome()["mission"]
+
+
+def test_one_raising_mission_loses_no_other_result(failing, capsys):
+    code = main(["mission", "sweep", "--scene-dir", str(failing / "scenes"), "--workers", "2"])
+    printed = capsys.readouterr().out
+    assert code == 1  # a mission raised: the software's fault, not the robot's
+    assert "success: 1/2" in printed and "1 mission(s) raised" in printed
+    assert "error" in printed.split("failures by first reason:")[1]
+
+
+def test_a_raising_mission_is_recorded_with_its_error(failing):
+    sweep = run_sweep(plan_sweep(Parameters(2, scene_dir=str(failing / "scenes")), scenes_given=False), LocalExecutor(2))
+    good, bad = sorted(sweep.records, key=lambda r: "unskilled" in r.scene_file)
+    assert good.success and not bad.success and bad.error
+    assert bad.mission["message"].startswith("error: MissingSkillError") and "push" in bad.mission["message"]
+
+
+@pytest.mark.parametrize("doc, message", [
+    ("{", "malformed JSON"),
+    ('{"format": "ttm-sweep/2"}', "not a ttm-sweep/1 file"),
+    ('{"format": "ttm-sweep/1", "parameters": {"scenes": "ten"}}', "parameters: scenes must be an integer"),
+    ('{"format": "ttm-sweep/1", "parameters": {"scenes": 1}, "records": [{"index": 0}]}', "record 0: seed is missing"),
+    ('{"format": "ttm-sweep/1", "parameters": {"scenes": 1}, "records": [{"index": 0, "seed": 1, "objects": 2, '
+     '"scene_file": null, "scene": {}, "mission": {"success": "yes"}, "wall_time_s": 1}], "retried_tasks": 0, '
+     '"wall_time_s": 1}', "record 0: mission must have a boolean success"),
+])
+def test_a_corrupt_sweep_file_is_exit_2_in_one_line(tmp_path, capsys, doc, message):
+    bad = tmp_path / "bad.json"
+    bad.write_text(doc)
+    assert main(["mission", "sweep", "--from", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(bad) in err and message in err
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--objects", "8-2"], "--objects 8-2: need 1 <= MIN <= MAX"),
+    (["--objects", "lots"], "expected MIN-MAX"),
+    (["--scenes", "0"], "--scenes must be >= 1"),
+    (["--workers", "0"], "--workers must be >= 1"),
+    (["--scene-dir", "nowhere"], "--scene-dir nowhere: not a folder"),
+    (["--scene-dir", str(SCENE.parent), "--objects", "2-3"], "--objects is for random scenes"),
+    (["--plot", "out.svg"], "--plot out.svg: name a .png file"),
+    (["--json", "no/such/folder/s.json"], "the folder does not exist"),
+    (["--from", "s.json", "--scenes", "3"], "--from reads a finished sweep"),
+])
+def test_bad_input_is_exit_2(capsys, argv, message):
+    assert main(["mission", "sweep", *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err
