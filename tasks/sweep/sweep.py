@@ -285,6 +285,24 @@ def scene_files(folder: str | pathlib.Path) -> list[pathlib.Path]:
     return files
 
 
+def _check_available(parameters: Parameters) -> None:
+    """Fail before any mission runs when the clean-up mission lacks what the sweep asks of it.
+
+    Raises:
+        InputError: for random scenes without the clean-up random scene generator, or ``--concurrent``
+            without a mission that runs both arms at once.
+    """
+    import inspect
+
+    import tasks.cleanup
+    from tasks.cleanup.mission import run_mission
+
+    if parameters.scene_dir is None and not hasattr(tasks.cleanup, "random_scene"):
+        raise InputError("random scenes need tasks.cleanup.random_scene, which this version lacks; use --scene-dir DIR")
+    if parameters.concurrent and "concurrent" not in inspect.signature(run_mission).parameters:
+        raise InputError("--concurrent: this version's clean-up mission does not run both arms at once")
+
+
 @dataclass(frozen=True)
 class Plan:
     """A sweep ready to run: its parameters, its missions and what the workers need."""
@@ -310,6 +328,7 @@ def plan_sweep(parameters: Parameters, scenes_given: bool = True) -> Plan:
         demos[""] = tuple(load_demonstrations(parameters.demos))
         if not demos[""]:
             raise InputError(f"--demos {parameters.demos}: no demonstrations found")
+    _check_available(parameters)
     if parameters.scene_dir is None:
         objects = parameters.objects or OBJECTS
         missions = tuple(MissionSpec(i, *mission_seed(parameters.seed, i, objects)) for i in range(parameters.scenes))
