@@ -12,7 +12,8 @@ from typing import Any, Callable, Iterator, Sequence
 
 from ttm.parallel import Outcome, batches, run_batch
 
-#: Items per task: large enough to hide the per-task cost, small enough to balance over workers.
+#: Items per task: large enough to hide the per-task cost; smaller only when there would be fewer than
+#: about 4 tasks per CPU of the cluster.
 BATCH = 10
 #: Times Ray runs a task again after its worker died.
 MAX_RETRIES = 3
@@ -41,14 +42,14 @@ class RayExecutor:
             ``"host:6379"`` joins a running cluster. When Ray is already initialised (a test's session)
             it is used as it is and left running.
         num_cpus: CPUs of a local Ray (default: the machine's).
-        batch: items per task.
+        batch: items per task (default: :data:`BATCH`, or fewer for a small sweep on many CPUs).
         max_retries: see :data:`MAX_RETRIES`.
 
     Raises:
         RayUnavailable: when Ray is not installed.
     """
 
-    def __init__(self, address: str | None = None, *, num_cpus: int | None = None, batch: int = BATCH,
+    def __init__(self, address: str | None = None, *, num_cpus: int | None = None, batch: int | None = None,
                  max_retries: int = MAX_RETRIES):
         try:
             import ray
@@ -76,7 +77,8 @@ class RayExecutor:
         ray = self._ray
         self.retried = 0
         ref = ray.put(shared)  # once, not once per task
-        pending = {self._remote.remote(fn, ref, [items[i] for i in part]): part for part in batches(len(items), self.batch)}
+        size = self.batch or max(1, min(BATCH, len(items) // (4 * int(ray.cluster_resources().get("CPU", 1)))))
+        pending = {self._remote.remote(fn, ref, [items[i] for i in part]): part for part in batches(len(items), size)}
         try:
             while pending:
                 done, _ = ray.wait(list(pending), num_returns=1)
