@@ -289,16 +289,16 @@ def _check_available(parameters: Parameters) -> None:
     """Fail before any mission runs when the clean-up mission lacks what the sweep asks of it.
 
     Raises:
-        InputError: for random scenes without the clean-up random scene generator, or ``--concurrent``
+        InputError: for object counts the random scene generator does not make, or ``--concurrent``
             without a mission that runs both arms at once.
     """
     import inspect
 
-    import tasks.cleanup
+    from tasks.cleanup.generator import MAX_OBJECTS
     from tasks.cleanup.mission import run_mission
 
-    if parameters.scene_dir is None and not hasattr(tasks.cleanup, "random_scene"):
-        raise InputError("random scenes need tasks.cleanup.random_scene, which this version lacks; use --scene-dir DIR")
+    if parameters.objects and not 1 <= parameters.objects[0] <= parameters.objects[1] <= MAX_OBJECTS:
+        raise InputError(f"--objects {parameters.objects[0]}-{parameters.objects[1]}: random scenes have 1 to {MAX_OBJECTS} objects")
     if parameters.concurrent and "concurrent" not in inspect.signature(run_mission).parameters:
         raise InputError("--concurrent: this version's clean-up mission does not run both arms at once")
 
@@ -330,8 +330,9 @@ def plan_sweep(parameters: Parameters, scenes_given: bool = True) -> Plan:
             raise InputError(f"--demos {parameters.demos}: no demonstrations found")
     _check_available(parameters)
     if parameters.scene_dir is None:
-        objects = parameters.objects or OBJECTS
-        missions = tuple(MissionSpec(i, *mission_seed(parameters.seed, i, objects)) for i in range(parameters.scenes))
+        parameters = dataclasses.replace(parameters, objects=parameters.objects or OBJECTS)
+        missions = tuple(MissionSpec(i, *mission_seed(parameters.seed, i, parameters.objects))
+                         for i in range(parameters.scenes))
         return Plan(parameters, missions, Inputs({}, demos, parameters.demos, parameters.concurrent))
     from tasks.cleanup import DEMONSTRATIONS
 

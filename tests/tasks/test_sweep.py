@@ -63,15 +63,29 @@ def scene_dir(tmp_path_factory):
 
 
 def test_the_same_missions_on_one_and_on_two_processes(scene_dir):
-    plan = plan_sweep(Parameters(4, seed=3, scene_dir=str(scene_dir)))
-    assert [m.scene_file.endswith(("cleanup.json", "scene.json")) for m in plan.missions] == [True] * 4
-    assert len({m.seed for m in plan.missions}) == 4  # four jitters
+    plan = plan_sweep(Parameters(3, seed=3, scene_dir=str(scene_dir)))
+    assert [m.scene_file.endswith(("cleanup.json", "scene.json")) for m in plan.missions] == [True] * 3
+    assert len({m.seed for m in plan.missions}) == 3  # three jitters
     one = run_sweep(plan, LocalExecutor(1))
     two = run_sweep(plan, LocalExecutor(2, batch=1))
     assert [r.outcome() for r in one.records] == [r.outcome() for r in two.records]
-    assert [r.index for r in two.records] == [0, 1, 2, 3]
+    assert [r.index for r in two.records] == [0, 1, 2]
     assert {r.objects for r in one.records} == {3, 5}
     assert all(r.wall_time_s > 0 for r in one.records)
+
+
+def test_random_missions_are_fixed_by_seed_and_index_and_rerun_alone(capsys):
+    small, large = plan_sweep(Parameters(3, (2, 4), seed=7)), plan_sweep(Parameters(6, (2, 4), seed=7))
+    assert large.missions[:3] == small.missions  # a mission does not depend on the sweep's size
+    assert {m.objects for m in large.missions} <= {2, 3, 4}
+    assert plan_sweep(Parameters(3, (2, 4), seed=8)).missions != small.missions
+    record = run_sweep(small, LocalExecutor(1)).records[0]
+    words = shlex.split(record.rerun())
+    assert words == ["ttm", "mission", "cleanup", "--random-scene", str(record.seed), "--objects", str(record.objects)]
+    main([*words[1:], "--json"])
+    again = json.loads(capsys.readouterr().out)
+    assert again.pop("random_scene") == record.scene and record.scene["objects"] == record.objects
+    assert {k: v for k, v in again.items() if k != "wall_time_s"} == record.outcome()["mission"]
 
 
 def test_json_round_trips_and_from_prints_the_same_summary(scene_dir, tmp_path, capsys):
@@ -166,6 +180,7 @@ def test_a_corrupt_sweep_file_is_exit_2_in_one_line(tmp_path, capsys, doc, messa
 @pytest.mark.parametrize("argv, message", [
     (["--objects", "8-2"], "--objects 8-2: need 1 <= MIN <= MAX"),
     (["--objects", "lots"], "expected MIN-MAX"),
+    (["--objects", "2-11"], "random scenes have 1 to 10 objects"),
     (["--scenes", "0"], "--scenes must be >= 1"),
     (["--workers", "0"], "--workers must be >= 1"),
     (["--scene-dir", "nowhere"], "--scene-dir nowhere: not a folder"),

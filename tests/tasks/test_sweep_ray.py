@@ -10,7 +10,6 @@ import pytest
 
 ray = pytest.importorskip("ray", reason="Ray is not installed (pip install -e '.[ray]')")
 
-from tasks.cleanup import SCENE  # noqa: E402
 from tasks.cli import main  # noqa: E402
 from tasks.sweep.ray_executor import RayExecutor  # noqa: E402
 from tasks.sweep.sweep import Parameters, Sweep, plan_sweep, run_sweep  # noqa: E402
@@ -27,9 +26,13 @@ def local_ray():
     ray.shutdown()
 
 
+ARGV = ["--scenes", "8", "--objects", "2-3", "--seed", "5"]
+
+
 @pytest.fixture(scope="module")
 def plan():
-    return plan_sweep(Parameters(8, seed=11, scene_dir=str(SCENE.parent)))
+    """Eight random scenes of two or three objects."""
+    return plan_sweep(Parameters(8, (2, 3), seed=5))
 
 
 @pytest.fixture(scope="module")
@@ -39,14 +42,14 @@ def one_process(plan):
 
 def test_eight_scenes_on_ray_equal_two_workers_and_one_process(plan, one_process, tmp_path, capsys):
     out = tmp_path / "ray.json"
-    argv = ["mission", "sweep", "--scene-dir", str(SCENE.parent), "--scenes", "8", "--seed", "11"]
-    assert main([*argv, "--ray", "--json", str(out)]) == 0
+    assert main(["mission", "sweep", *ARGV, "--ray", "--json", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "on ray local" in printed and "ray: 0 task(s) retried" in printed
     on_ray = Sweep.load(out)
     assert on_ray.parameters.engine == "ray local" and on_ray.retried == 0
     assert [r.outcome() for r in on_ray.records] == one_process
     assert [r.outcome() for r in run_sweep(plan, LocalExecutor(2, batch=3)).records] == one_process
+    assert {r.objects for r in on_ray.records} == {2, 3} and len({r.seed for r in on_ray.records}) == 8
     assert ray.is_initialized()  # the command used the session it found and left it running
 
 
