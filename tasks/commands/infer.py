@@ -7,7 +7,7 @@ import argparse
 import dataclasses
 import json
 
-from ttm.files import write_atomic
+from ttm.files import check_output, write_output
 from ttm.inference import InferenceParams, explain, infer_with_trace
 from ttm.model import TemporalTaskModel
 from ttm.render import steps_dot, steps_text, structure_dot, structure_text
@@ -21,7 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description=__doc__.split(":", 1)[1].strip())
     p.add_argument("model", metavar="MODEL.json")
     p.add_argument("--format", choices=("text", "json", "dot"), default="text")
-    p.add_argument("-o", "--output", metavar="FILE", help="write here (atomically) instead of stdout")
+    p.add_argument("-o", "--output", metavar="FILE", help="write here (atomically) instead of stdout (-)")
     p.add_argument("--closure", action="store_true", help="list every implied subtask relation, not the reduction")
     p.add_argument("--explain", nargs=2, metavar="ACTION",
                    help='why two actions are related as they are, step by step (e.g. --explain "pour milk" "cut banana")')
@@ -49,6 +49,8 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("--explain prints text; --format and --closure apply to the structure")
     if args.steps and (args.format == "json" or args.closure or args.explain):
         raise UsageError("--steps prints text or dot; --explain, --closure and --format json apply without it")
+    output = args.output or "-"
+    check_output(output, "-o", [args.model], stdout=True)
     model = TemporalTaskModel.load(args.model)
     structure, trace = infer_with_trace(model, **params)
     if args.explain:
@@ -57,10 +59,7 @@ def run(args: argparse.Namespace) -> int:
         text = steps_dot(trace) if args.format == "dot" else steps_text(trace)
     else:
         text = _render(structure, args)
-    if args.output:
-        write_atomic(args.output, text)
-    else:
-        print(text, end="")
+    write_output(output, text)
     return 0
 
 
