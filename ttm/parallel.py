@@ -13,6 +13,7 @@ from __future__ import annotations
 import concurrent.futures
 import multiprocessing
 import os
+import signal
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Any, Callable, Generic, Iterator, Protocol, Sequence, TypeVar
@@ -64,6 +65,9 @@ _SHARED: dict[str, Any] = {}
 
 
 def _init_worker(shared: Any) -> None:
+    # A forked worker inherits the parent's SIGTERM handler (the command's clean-up of temporary files);
+    # the pool ends its workers with SIGTERM, and they must simply end.
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     _SHARED["shared"] = shared
 
 

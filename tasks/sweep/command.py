@@ -14,12 +14,14 @@ of running one. Exit code 0 when every mission ran (failed or not), 1 when a mis
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import pathlib
 import re
 import sys
 
 from tasks.cli import UsageError
+from ttm.files import check_output
 
 
 def register(missions: argparse._SubParsersAction) -> None:
@@ -61,21 +63,22 @@ def parse_objects(text: str) -> tuple[int, int]:
     return lo, hi
 
 
-def check_output(flag: str, path: str | None, suffix: str | None = None) -> None:
-    """Fail before any work when an output cannot be written where asked.
+def check_outputs(args: argparse.Namespace) -> None:
+    """Fail before any work when an output cannot be written where asked, or would overwrite an input or
+    another output.
 
     Raises:
-        UsageError: naming the flag.
+        UsageError, OutputError: naming the flag.
     """
-    if path is None:
-        return
-    target = pathlib.Path(path)
-    if suffix and target.suffix.lower() != suffix:
-        raise UsageError(f"{flag} {path}: name a {suffix} file")
-    if target.is_dir():
-        raise UsageError(f"{flag} {path}: is a folder; name the file to write")
-    if not target.resolve().parent.is_dir():
-        raise UsageError(f"{flag} {path}: the folder does not exist")
+    outputs = [(f, p) for f, p in (("--json", args.json), ("--plot", args.plot), ("--report", args.report)) if p]
+    if args.plot and pathlib.Path(args.plot).suffix.lower() != ".png":
+        raise UsageError(f"--plot {args.plot}: the figure is written as PNG; name a .png file")
+    inputs = [p for p in (args.scene_dir, args.demos, args.load) if p]
+    for flag, path in outputs:
+        check_output(path, flag, inputs)
+    for (f1, p1), (f2, p2) in itertools.combinations(outputs, 2):
+        if os.path.realpath(p1) == os.path.realpath(p2):
+            raise UsageError(f"{f2} {p2}: is also the {f1} file; name another file")
 
 
 def engine_name(args: argparse.Namespace) -> str:
@@ -117,9 +120,7 @@ def run(args: argparse.Namespace) -> int:
     from tasks.sweep.sweep import SCENES, Parameters, Sweep, plan_sweep, run_sweep
     from ttm.files import write_atomic
 
-    check_output("--json", args.json)
-    check_output("--plot", args.plot, ".png")
-    check_output("--report", args.report)
+    check_outputs(args)
     if args.load:
         running = [f for f, v in (("--scenes", args.scenes), ("--objects", args.objects), ("--scene-dir", args.scene_dir),
                                   ("--demos", args.demos), ("--workers", args.workers), ("--ray", args.ray)) if v is not None]
@@ -146,7 +147,7 @@ def run(args: argparse.Namespace) -> int:
                 close()
     stats = statistics(sweep.records)
     print(summary(sweep, stats))
-    if args.json and not (args.load and pathlib.Path(args.json).resolve() == pathlib.Path(args.load).resolve()):
+    if args.json:
         sweep.save(args.json)
     if args.plot:
         write_atomic(args.plot, plot(sweep, stats))

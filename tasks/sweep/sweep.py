@@ -15,7 +15,6 @@ import pathlib
 import shlex
 import time
 import traceback
-import types
 import typing
 from dataclasses import dataclass
 
@@ -24,7 +23,7 @@ import numpy as np
 from robot_sim.scene import Scene, SceneError, load_scene
 from ttm.demonstration import Demonstration, load_demonstrations
 from ttm.errors import InputError
-from ttm.files import read_json, write_atomic
+from ttm.files import Invalid, array, at, fields, name, number, read_json, shown, write_atomic
 from ttm.parallel import Executor
 
 FORMAT = "ttm-sweep/1"
@@ -183,28 +182,36 @@ class Sweep:
         Raises:
             InputError: naming ``source`` and the first bad item.
         """
-        if not isinstance(doc, dict) or doc.get("format") != FORMAT:
-            raise InputError(f"{source}: not a {FORMAT} file (no \"format\": \"{FORMAT}\")")
-        params = _fields(doc.get("parameters"), Parameters, f"{source}: parameters")
-        objects = params.get("objects")
-        if objects is not None:
-            if not (isinstance(objects, list) and len(objects) == 2 and all(_is_int(x) for x in objects)):
-                raise InputError(f"{source}: parameters: objects must be [min, max] or null, got {objects!r}")
-            params["objects"] = tuple(objects)
-        records = doc.get("records")
-        if not isinstance(records, list):
-            raise InputError(f"{source}: records must be a list")
-        out = []
-        for i, r in enumerate(records):
-            where = f"{source}: record {i}"
-            fields = _fields(r, Record, where)
-            if not isinstance(fields["mission"].get("success"), bool):
-                raise InputError(f"{where}: mission must have a boolean success")
-            out.append(Record(**fields))
-        for key, kind in (("retried_tasks", int), ("wall_time_s", (int, float))):
-            if not isinstance(doc.get(key), kind) or isinstance(doc.get(key), bool):
-                raise InputError(f"{source}: {key} must be a number, got {doc.get(key)!r}")
-        return cls(Parameters(**params), tuple(out), doc["retried_tasks"], doc["wall_time_s"])
+        with at(source):
+            if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+                raise Invalid(f"not a {FORMAT} file (no \"format\": \"{FORMAT}\")")
+            fields(doc, ("format", "parameters", "retried_tasks", "wall_time_s", "records"))
+            retried = number(doc["retried_tasks"], "retried_tasks", 0, integer=True)
+            wall = number(doc["wall_time_s"], "wall_time_s", 0)
+            array(doc["records"], "records")
+        with at(f"{source}: parameters"):
+            p = fields(doc["parameters"], [f.name for f in dataclasses.fields(Parameters)])
+            objects = p["objects"] if p["objects"] is None else tuple(
+                number(x, "objects", 1, integer=True) for x in array(p["objects"], "objects", 2))
+            params = Parameters(number(p["scenes"], "scenes", 0, integer=True), objects,
+                                number(p["seed"], "seed", 0, integer=True), _text(p["scene_dir"], "scene_dir"),
+                                _text(p["demos"], "demos"), _flag(p["concurrent"], "concurrent"),
+                                name(p["engine"], "engine", spaces=True))
+        records = []
+        for i, r in enumerate(doc["records"]):
+            with at(f"{source}: record {i}"):
+                r = fields(r, [f.name for f in dataclasses.fields(Record)])
+                for key in ("scene", "mission"):
+                    if not isinstance(r[key], dict):
+                        raise Invalid(f"{key} must be an object, got {shown(r[key])}")
+                _flag(r["mission"].get("success"), "mission success")
+                records.append(Record(
+                    number(r["index"], "index", 0, integer=True),
+                    None if r["seed"] is None else number(r["seed"], "seed", 0, integer=True),
+                    number(r["objects"], "objects", 0, integer=True), _text(r["scene_file"], "scene_file"),
+                    r["scene"], r["mission"], number(r["wall_time_s"], "wall_time_s", 0),
+                    _text(r["demos"], "demos"), _flag(r["concurrent"], "concurrent")))
+        return cls(params, tuple(records), retried, wall)
 
     @classmethod
     def load(cls, path: str | pathlib.Path) -> "Sweep":
@@ -216,47 +223,15 @@ class Sweep:
         return cls.from_dict(read_json(path, "the sweep"), str(path))
 
 
-_TYPES = {int: "an integer", str: "a string", bool: "a boolean", float: "a number", dict: "an object",
-          tuple: "a list"}
+def _text(value: typing.Any, key: str) -> str | None:
+    """A path or name, or None for null."""
+    return None if value is None else name(value, key, spaces=True)
 
 
-def _is_int(x: typing.Any) -> bool:
-    return isinstance(x, int) and not isinstance(x, bool)
-
-
-def _kind(hint: typing.Any) -> type:
-    """The plain type of a field's type hint: ``X | None`` gives X, ``tuple[int, int]`` gives tuple."""
-    if typing.get_origin(hint) in (typing.Union, types.UnionType):
-        hint = next(a for a in typing.get_args(hint) if a is not type(None))
-    return typing.get_origin(hint) or hint
-
-
-def _fields(doc: typing.Any, cls: type, where: str) -> dict[str, typing.Any]:
-    """The fields of dataclass ``cls`` from ``doc``, each of its declared type (``X | None`` may be null)."""
-    if not isinstance(doc, dict):
-        raise InputError(f"{where}: must be an object")
-    hints = typing.get_type_hints(cls)
-    out = {}
-    for f in dataclasses.fields(cls):
-        if f.name not in doc:
-            if f.default is dataclasses.MISSING:
-                raise InputError(f"{where}: {f.name} is missing")
-            continue
-        value, hint = doc[f.name], hints[f.name]
-        if value is None and type(None) in typing.get_args(hint):
-            out[f.name] = None
-            continue
-        kind = _kind(hint)
-        ok = (_is_int(value) if kind is int else
-              isinstance(value, (int, float)) and not isinstance(value, bool) if kind is float else
-              isinstance(value, list) if kind is tuple else isinstance(value, kind))
-        if not ok:
-            raise InputError(f"{where}: {f.name} must be {_TYPES.get(kind, kind.__name__)}, got {value!r}")
-        out[f.name] = value
-    unknown = sorted(set(doc) - {f.name for f in dataclasses.fields(cls)})
-    if unknown:
-        raise InputError(f"{where}: unknown key(s) {', '.join(unknown)}")
-    return out
+def _flag(value: typing.Any, key: str) -> bool:
+    if not isinstance(value, bool):
+        raise Invalid(f"{key} must be true or false, got {shown(value)}")
+    return value
 
 
 # --------------------------------------------------------------------------------------------------
@@ -321,7 +296,8 @@ def plan_sweep(parameters: Parameters, scenes_given: bool = True) -> Plan:
             runs once, unjittered.
 
     Raises:
-        InputError: for a bad scene file, demonstration file or folder, naming it.
+        InputError: for a bad scene file, demonstration file or folder, naming it, and for a scene file
+            whose demonstrations handle objects it lacks or give it nothing to do.
     """
     demos: dict[str, tuple[Demonstration, ...]] = {}
     if parameters.demos is not None:
@@ -335,6 +311,8 @@ def plan_sweep(parameters: Parameters, scenes_given: bool = True) -> Plan:
                          for i in range(parameters.scenes))
         return Plan(parameters, missions, Inputs({}, demos, parameters.demos, parameters.concurrent))
     from tasks.cleanup import DEMONSTRATIONS
+    from tasks.cleanup.doable import doable
+    from tasks.cleanup.mission import learn
 
     scenes: dict[str, Scene] = {}
     for f in scene_files(parameters.scene_dir):
@@ -345,6 +323,10 @@ def plan_sweep(parameters: Parameters, scenes_given: bool = True) -> Plan:
         if parameters.demos is None:
             beside = f.parent / "demonstrations"
             demos[str(f)] = tuple(load_demonstrations(beside if beside.is_dir() else DEMONSTRATIONS))
+        try:  # what the mission would refuse (exit 2) is refused now, not once per mission
+            doable(learn(demos.get("", demos.get(str(f)))), scenes[str(f)].names)
+        except InputError as e:
+            raise InputError(f"{f}: {e}") from None
     files = list(scenes)
     if scenes_given:
         missions = tuple(MissionSpec(i, mission_seed(parameters.seed, i, (0, 0))[0], None, files[i % len(files)])

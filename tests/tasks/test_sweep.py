@@ -116,6 +116,8 @@ def failing(tmp_path_factory):
     (bad / "demonstrations").mkdir(parents=True)
     shutil.copy(SCENE, bad / "scene.json")
     shutil.copy(SCENE, root / "scenes" / "cleanup.json")
+    (root / "paper").mkdir()
+    shutil.copy(SCENE, root / "paper" / "cleanup.json")
     demo = json.loads((DEMONSTRATIONS / "synthetic_1.json").read_text())
     demo["tracks"]["right"][0]["action"] = "push"
     (bad / "demonstrations" / "push.json").write_text(json.dumps(demo))
@@ -124,7 +126,7 @@ def failing(tmp_path_factory):
 
 def test_a_failed_mission_in_the_report_is_rerun_exactly_by_its_command(failing, tmp_path, capsys):
     report, plot, out = tmp_path / "r.html", tmp_path / "f.png", tmp_path / "s.json"
-    code = main(["mission", "sweep", "--scene-dir", str(SCENE.parent), "--scenes", "2", "--demos",
+    code = main(["mission", "sweep", "--scene-dir", str(failing / "paper"), "--scenes", "2", "--demos",
                  str(failing / "synthetic"), "--workers", "2", "--report", str(report), "--plot", str(plot),
                  "--json", str(out)])
     assert code == 0
@@ -163,11 +165,15 @@ def test_a_raising_mission_is_recorded_with_its_error(failing):
 @pytest.mark.parametrize("doc, message", [
     ("{", "malformed JSON"),
     ('{"format": "ttm-sweep/2"}', "not a ttm-sweep/1 file"),
-    ('{"format": "ttm-sweep/1", "parameters": {"scenes": "ten"}}', "parameters: scenes must be an integer"),
-    ('{"format": "ttm-sweep/1", "parameters": {"scenes": 1}, "records": [{"index": 0}]}', "record 0: seed is missing"),
-    ('{"format": "ttm-sweep/1", "parameters": {"scenes": 1}, "records": [{"index": 0, "seed": 1, "objects": 2, '
-     '"scene_file": null, "scene": {}, "mission": {"success": "yes"}, "wall_time_s": 1}], "retried_tasks": 0, '
-     '"wall_time_s": 1}', "record 0: mission must have a boolean success"),
+    ('{"format": "ttm-sweep/1", "parameters": {"scenes": "ten"}, "retried_tasks": 0, "wall_time_s": 1, '
+     '"records": []}', "parameters: missing key"),
+    ('{"format": "ttm-sweep/1", "parameters": {"scenes": 1, "objects": null, "seed": 0, "scene_dir": null, "demos": null, '
+     '"concurrent": false, "engine": "1 process"}, "retried_tasks": 0, "wall_time_s": 1, "records": [{"index": 0}]}',
+     "record 0: missing key 'seed'"),
+    ('{"format": "ttm-sweep/1", "parameters": {"scenes": 1, "objects": [2, 3], "seed": 0, "scene_dir": null, '
+     '"demos": null, "concurrent": false, "engine": "1 process"}, "retried_tasks": 0, "wall_time_s": 1, "records": '
+     '[{"index": 0, "seed": 1, "objects": 2, "scene_file": null, "scene": {}, "mission": {"success": "yes"}, '
+     '"wall_time_s": 1, "demos": null, "concurrent": false}]}', "record 0: mission success must be true or false"),
 ])
 def test_a_corrupt_sweep_file_is_exit_2_in_one_line(tmp_path, capsys, doc, message):
     bad = tmp_path / "bad.json"
@@ -185,8 +191,11 @@ def test_a_corrupt_sweep_file_is_exit_2_in_one_line(tmp_path, capsys, doc, messa
     (["--workers", "0"], "--workers must be >= 1"),
     (["--scene-dir", "nowhere"], "--scene-dir nowhere: not a folder"),
     (["--scene-dir", str(SCENE.parent), "--objects", "2-3"], "--objects is for random scenes"),
-    (["--plot", "out.svg"], "--plot out.svg: name a .png file"),
-    (["--json", "no/such/folder/s.json"], "the folder does not exist"),
+    (["--plot", "out.svg"], "--plot out.svg: the figure is written as PNG"),
+    (["--scene-dir", str(SCENE.parent), "--demos", str(FIVE / "demonstrations")],
+     "scene.json: the demonstrations handle objects the scene does not have"),
+    (["--json", "s.json", "--report", "s.json"], "--report s.json: is also the --json file"),
+    (["--json", "no/such/folder/s.json"], "--json no/such/folder/s.json: the folder"),
     (["--from", "s.json", "--scenes", "3"], "--from reads a finished sweep"),
 ])
 def test_bad_input_is_exit_2(capsys, argv, message):
