@@ -23,11 +23,13 @@ The robot grasps objects from above, across their y extent (or x, when y is too 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import os
 import random
 from dataclasses import dataclass
 from typing import Any
+from xml.etree import ElementTree
 
 from robot_sim.jsonfile import Invalid, number, read_json, shown
 
@@ -35,6 +37,11 @@ from robot_sim.jsonfile import Invalid, number, read_json, shown
 OVERLAP_TOLERANCE = 1e-3
 #: Lengths and positions lie within +-1 km: far beyond a robot's table, and exact in the physics.
 MAX_COORDINATE = 1000.0
+#: Object masses (kg): from 1 g, so that MuJoCo's inertias stay far above its minimum (1e-15), to 100 kg, far
+#: beyond any table-top object; whether an arm can lift one is decided when it tries (``too heavy``).
+MIN_MASS, MAX_MASS = 0.001, 100.0
+#: The smallest extent of an object (m): thinner objects are not solid to MuJoCo's contacts nor to a gripper.
+MIN_SIZE = 0.005
 #: Object shapes the scene format knows.
 SHAPES = ("box", "cylinder")
 #: Names the world uses for its own bodies.
@@ -266,16 +273,26 @@ def validate(scene: Scene) -> None:
             cur = scene.object(cur.on)
     placed = scene.placements()
     t = scene.table
+    body = _robot_body(scene.robot)
+    if _rects_overlap(body, (t.centre, t.size, 0.0)):
+        raise SceneError(f"{src}: robot: its base {list(scene.robot.base)} puts its body inside the table")
+    _check_joints(scene.robot, src)
     for o in scene.objects:
         if o.on is not None:
             dx, dy, _ = o.offset
             sup = scene.object(o.on)
             if abs(dx) > sup.size[0] / 2 or abs(dy) > sup.size[1] / 2:
                 raise SceneError(f"{src}: object {o.name!r}: its centre is not over {o.on!r} (offset {list(o.offset)})")
-            continue
-        x, y, _ = placed[o.name].position
-        if abs(x - t.centre[0]) > t.size[0] / 2 or abs(y - t.centre[1]) > t.size[1] / 2:
-            raise SceneError(f"{src}: object {o.name!r}: pose ({x:.3f}, {y:.3f}) is off the table")
+        p = placed[o.name]
+        x, y, _ = p.position
+        if _rects_overlap(body, ((x, y), o.size[:2], p.yaw)):
+            raise SceneError(f"{src}: object {o.name!r}: at ({x:.3f}, {y:.3f}) it is inside the robot's body")
+        c, s_ = abs(math.cos(p.yaw)), abs(math.sin(p.yaw))
+        round_ = o.shape == "cylinder"
+        half = (o.size[0] / 2, o.size[1] / 2) if round_ else (o.size[0] / 2 * c + o.size[1] / 2 * s_, o.size[0] / 2 * s_ + o.size[1] / 2 * c)
+        if any(abs((x, y)[i] - t.centre[i]) + half[i] > t.size[i] / 2 + OVERLAP_TOLERANCE for i in range(2)):
+            raise SceneError(f"{src}: object {o.name!r}: pose ({x:.3f}, {y:.3f}) is off the table "
+                             f"(its whole footprint, {2 * half[0]:.3f} x {2 * half[1]:.3f} m, must lie on it)")
     b = scene.box
     if any(abs(b.centre[i] - t.centre[i]) + b.outer_size[i] / 2 > t.size[i] / 2 for i in range(2)):
         raise SceneError(f"{src}: box: it does not stand on the table")
@@ -292,6 +309,42 @@ def validate(scene: Scene) -> None:
                 continue  # one lies above the other
             if _rects_overlap(rects[a.name], rects[b_.name]):
                 raise SceneError(f"{src}: objects {a.name!r} and {b_.name!r} overlap")
+
+
+def _robot_body(robot: RobotStart) -> tuple[tuple[float, float], tuple[float, float], float]:
+    """The rectangle ``((cx, cy), (sx, sy), 0)`` that the robot's torso covers on the floor plan."""
+    (x0, x1), (y0, y1) = _torso()[0]
+    bx, by = robot.base
+    return ((bx + (x0 + x1) / 2, by + (y0 + y1) / 2), (x1 - x0, y1 - y0), 0.0)
+
+
+def _check_joints(robot: RobotStart, src: str) -> None:
+    limits = _torso()[1]
+    for side in ("right", "left"):
+        q = getattr(robot, side)
+        for k, (v, (lo, hi)) in enumerate(zip(q or (), limits[side]), start=1):
+            if not lo <= v <= hi:
+                raise SceneError(f"{src}: robot: {side!r} joint {k} is {v:g} rad, outside its range [{lo:g}, {hi:g}]")
+
+
+@functools.lru_cache(maxsize=1)
+def _torso() -> tuple[tuple[tuple[float, float], tuple[float, float]], dict[str, list[tuple[float, float]]]]:
+    """From the robot's model file (data, read once): the x and y extent of the torso's own geoms around the
+    base, and the range of each arm joint (``r_j1``..``r_j7``, ``l_j1``..)."""
+    from robot_sim.world import ROBOT_XML  # the path only; world imports this module
+
+    root = ElementTree.parse(ROBOT_XML).getroot()
+    torso = next(b for b in root.iter("body") if b.get("name") == "torso")
+    xs, ys = [], []
+    for g in torso.findall("geom"):
+        px, py, _ = (float(v) for v in g.get("pos", "0 0 0").split())
+        size = [float(v) for v in g.get("size", "0").split()]
+        hx, hy = (size[0], size[0]) if g.get("type") == "cylinder" else (size[0], size[1])
+        xs += [px - hx, px + hx]
+        ys += [py - hy, py + hy]
+    ranges = {j.get("name"): tuple(float(v) for v in j.get("range").split()) for j in root.iter("joint") if j.get("name") and j.get("range")}
+    limits = {side: [ranges[f"{side[0]}_j{k}"] for k in range(1, 8)] for side in ("right", "left")}
+    return ((min(xs), max(xs)), (min(ys), max(ys))), limits  # type: ignore[return-value]
 
 
 def _rects_overlap(a, b) -> bool:
@@ -361,7 +414,12 @@ def _object(d: Any, where: str) -> SceneObject:
         raise SceneError(f"{where}: 'shape' must be one of {', '.join(map(repr, SHAPES))}, got {shape!r}")
     if shape == "cylinder" and abs(size[0] - size[1]) > 1e-9:
         raise SceneError(f"{where}: a cylinder's 'size' is [diameter, diameter, height], got {list(size)}")
-    mass = _number(d["mass"], f"{where}: 'mass'")
+    if min(size) < MIN_SIZE:
+        raise SceneError(f"{where}: 'size' {list(size)}: every extent must be at least {MIN_SIZE} m")
+    try:
+        mass = number(d["mass"], "'mass'", MIN_MASS, MAX_MASS)
+    except Invalid as e:
+        raise SceneError(f"{where}: {e} kg") from None
     colour = _colour(d.get("colour", d.get("color", [0.6, 0.6, 0.6])), f"{where}: 'colour'")
     on = d.get("on")
     if on is not None and not isinstance(on, str):

@@ -9,7 +9,6 @@ half-read.
 from __future__ import annotations
 
 import json
-import math
 import os
 import pathlib
 import warnings

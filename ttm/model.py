@@ -443,7 +443,7 @@ class _Document:
                 if a == b or frozenset((a, b)) in seen:
                     raise Invalid("an edge joins two different actions, once per pair")
                 seen.add(frozenset((a, b)))
-                together = _units(number(e["together"], "'together'", 0, total, above=True))
+                together = _units(number(e["together"], "'together'", WEIGHT_QUANTUM / 2, total))
                 if together > min(support[a], support[b]):
                     raise Invalid(f"'together' ({e['together']}) exceeds the support of {a!r} or {b!r}")
                 first = array(e["first_before"], "'first_before'", 2)

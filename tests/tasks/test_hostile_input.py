@@ -8,7 +8,6 @@ import json
 import os
 import pathlib
 import shutil
-import signal
 import stat
 import subprocess
 import sys
@@ -422,3 +421,28 @@ def test_a_full_disk_is_one_line_and_keeps_the_old_model(capsys, tmp_path):
         assert sorted(p.name for p in disk.iterdir()) == ["filler", "m.json"]
     finally:
         subprocess.run(["umount", str(disk)], check=True)
+
+
+# ------------------------------------------------------------------------------------------------ scenes
+
+def _obj(d, i=2, **changes):
+    d["objects"][i].update(changes)
+
+
+@pytest.mark.parametrize("change, named", [
+    (lambda d: _obj(d, pose=[0.0, 0.0]), "object 'cereal_bars': at (0.000, 0.000) it is inside the robot's body"),
+    (lambda d: d["robot"].update(base=[0.5, 0.0]), "robot: its base [0.5, 0.0] puts its body inside the table"),
+    (lambda d: _obj(d, size=[0.05, 3.0, 0.03]), "object 'cereal_bars': pose (0.560, 0.000) is off the table (its whole footprint, 0.050 x 3.000 m"),
+    (lambda d: _obj(d, pose=[0.9, 0.25, 0], size=[0.2, 0.05, 0.03]), "is off the table"),
+    (lambda d: d["robot"].update(right=[1e308] * 7), "robot: 'right': every value must be a number >= -1000 and <= 1000"),
+    (lambda d: d["robot"].update(left=[0, 0, 0, 3.0, 0, 0, 0]), "robot: 'left' joint 4 is 3 rad, outside its range [-2.6, 0.1]"),
+    (lambda d: _obj(d, mass=1e-12), "'mass' must be a number >= 0.001 and <= 100, got 1e-12 kg"),
+    (lambda d: _obj(d, mass=1e6), "'mass' must be a number >= 0.001 and <= 100"),
+    (lambda d: _obj(d, size=[0.1, 0.1, 1e-9]), "every extent must be at least 0.005 m"),
+    (lambda d: _obj(d, name="rusk\n"), "'name' must be a word of letters"),
+])
+def test_impossible_scenes_are_refused_before_the_run(capsys, tmp_path, change, named):
+    doc = json.loads(pathlib.Path(SCENE).read_text())
+    change(doc)
+    path = write(tmp_path / "scene.json", doc)
+    refused(capsys, ["mission", "cleanup", "--scene", path], path, named, folder=tmp_path)
