@@ -139,12 +139,11 @@ SETTINGS = settings(max_examples=120, deadline=None, suppress_health_check=[Heal
                                                                              HealthCheck.too_slow])
 
 
-@pytest.mark.parametrize("reader", READERS)
-def test_every_reader_either_reads_or_refuses_random_json(reader, tmp_path):
+def _reads_or_refuses(reader, documents, tmp_path):
     read, error = READERS[reader]
 
     @SETTINGS
-    @given(json_values)
+    @given(documents)
     def check(doc):
         try:
             read(doc, tmp_path)
@@ -152,22 +151,17 @@ def test_every_reader_either_reads_or_refuses_random_json(reader, tmp_path):
             pass
 
     check()
+
+
+@pytest.mark.parametrize("reader", READERS)
+def test_every_reader_either_reads_or_refuses_random_json(reader, tmp_path):
+    _reads_or_refuses(reader, json_values, tmp_path)
 
 
 @pytest.mark.parametrize("reader", READERS)
 def test_every_reader_either_reads_or_refuses_a_changed_valid_document(reader, tmp_path):
-    read, error = READERS[reader]
-    read(copy.deepcopy(VALID[reader]), tmp_path)  # the base document is valid
-
-    @SETTINGS
-    @given(mutated(VALID[reader]))
-    def check(doc):
-        try:
-            read(doc, tmp_path)
-        except error:
-            pass
-
-    check()
+    READERS[reader][0](copy.deepcopy(VALID[reader]), tmp_path)  # the base document is valid
+    _reads_or_refuses(reader, mutated(VALID[reader]), tmp_path)
 
 
 @SETTINGS
