@@ -8,7 +8,7 @@ allocation), :mod:`bt_nodes.synchronise` (fixed relations between threads at run
 :mod:`bt_nodes.display` (text and DOT views) and :mod:`bt_nodes.ticklog` (the JSON-lines tick log).
 """
 
-from bt_nodes.hands import DEFAULT_ARMS, HANDS_NAMESPACE, AcquireHand, HandSlot, Thread
+from bt_nodes.hands import DEFAULT_ARMS, HANDS_NAMESPACE, AcquireHand, ArmChoice, HandSlot, Thread
 from bt_nodes.selector import (
     BLACKBOARD_NAMESPACE,
     AdmissibleSubtaskSelector,
@@ -23,6 +23,7 @@ from bt_nodes.ticklog import TickLogVisitor, read_tick_log, snapshot
 __all__ = [
     "AcquireHand",
     "AdmissibleSubtaskSelector",
+    "ArmChoice",
     "BLACKBOARD_NAMESPACE",
     "DEFAULT_ARMS",
     "HANDS_NAMESPACE",

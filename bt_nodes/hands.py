@@ -7,12 +7,19 @@ first child, :class:`AcquireHand`, takes a free arm (waiting, RUNNING, while non
 ``terminate`` gives it back, whatever the outcome. A skill that must use a given arm says so when it is
 built (``hand.prefer = "left"``); a skill that picks its own arm may ignore the slot.
 
+Arms are chosen at run time by a skill library that knows its robot: when it builds a thread's skills it
+may set ``hand.rank``, a callable that, when the thread starts, gets the robot's arms and returns an
+:class:`ArmChoice`, the arms that can do the thread, best first (from IK reachability, say), or none and
+the reason (``"unreachable by either arm"``); the thread then takes the best free one, waits while the
+able arms are busy, or fails with that reason. Without ``rank`` a thread takes the first free arm.
+
 Blackboard: ``/hands/holders`` (:data:`HANDS_NAMESPACE`) is a dict arm -> the label of the slot holding
 it (None when free), shared by every thread of every tree in the process.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import typing
 
 import py_trees
@@ -25,6 +32,18 @@ DEFAULT_ARMS = ("right", "left")
 """The arms of a bimanual robot, in order of preference."""
 
 
+@dataclasses.dataclass(frozen=True)
+class ArmChoice:
+    """What a slot's ``rank`` says: the arms able to do the thread, best first; when none, why not."""
+
+    arms: tuple[str, ...]
+    reason: str = ""
+
+
+ArmRanking = typing.Callable[[typing.Sequence[str]], ArmChoice]
+"""``rank(arms) -> ArmChoice``: called with the robot's arms when a thread is about to take one."""
+
+
 class HandSlot:
     """The arm one thread works with: None until the thread has acquired one.
 
@@ -32,15 +51,17 @@ class HandSlot:
         label: names the thread in the hand table and in messages (``"soy_milk"``, ``"muesli thread 2"``).
         arms: the arms this thread may use, in order of preference.
         prefer: an arm a skill requires; the thread then waits for that arm.
+        rank: chooses the arms at run time (see the module documentation); ``prefer`` overrides it.
 
     Attributes:
         side: the arm held now (``"left"``/``"right"``), or None.
     """
 
-    def __init__(self, label: str, arms: typing.Sequence[str] = DEFAULT_ARMS, prefer: str | None = None):
+    def __init__(self, label: str, arms: typing.Sequence[str] = DEFAULT_ARMS, prefer: str | None = None, rank: ArmRanking | None = None):
         self.label = label
         self.arms = tuple(arms)
         self.prefer = prefer
+        self.rank = rank
         self.side: str | None = None
 
     def __repr__(self) -> str:
@@ -63,7 +84,8 @@ def _holders(client: py_trees.blackboard.Client, arms: typing.Sequence[str]) -> 
 class AcquireHand(py_trees.behaviour.Behaviour):
     """Take a free arm for a slot: SUCCESS once held, RUNNING while none (or not the preferred one) is free.
 
-    FAILURE when the slot prefers an arm the robot does not have.
+    FAILURE when the slot prefers an arm the robot does not have, or when its ``rank`` finds no arm able
+    to do the thread (the feedback message is the ranking's reason).
 
     Args:
         slot: the slot to fill.
@@ -84,6 +106,12 @@ class AcquireHand(py_trees.behaviour.Behaviour):
             self.feedback_message = f"no arm {self.slot.prefer!r} (arms: {', '.join(self.slot.arms)})"
             return Status.FAILURE
         wanted = [self.slot.prefer] if self.slot.prefer else list(self.slot.arms)
+        if self.slot.prefer is None and self.slot.rank is not None:
+            choice = self.slot.rank(self.slot.arms)
+            wanted = [arm for arm in choice.arms if arm in self.slot.arms]
+            if not wanted:
+                self.feedback_message = choice.reason or f"no arm can do {self.slot.label}"
+                return Status.FAILURE
         for arm in wanted:
             if holders.get(arm) is None:
                 holders[arm] = self.slot.label

@@ -26,6 +26,7 @@ class ArmIndex:
         pads: the two finger-pad geoms.
         bodies: every body of the arm, hand and fingers.
         lower, upper: joint limits; rest: the ready posture (the IK's null-space target).
+        park: where the arm starts and waits when idle, out of the other arm's way.
     """
 
     side: str
@@ -40,6 +41,7 @@ class ArmIndex:
     lower: np.ndarray
     upper: np.ndarray
     rest: np.ndarray
+    park: np.ndarray
 
 
 def arm_index(model: mujoco.MjModel, side: str) -> ArmIndex:
@@ -65,8 +67,10 @@ def arm_index(model: mujoco.MjModel, side: str) -> ArmIndex:
     for b in range(model.nbody):  # bodies are numbered after their parents
         if model.body_parentid[b] in bodies:
             bodies.add(b)
-    rest_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, f"ready_{side}")
-    adr = model.numeric_adr[rest_id]
+    def numeric(name: str) -> np.ndarray:
+        adr = model.numeric_adr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, name)]
+        return model.numeric_data[adr : adr + 7].copy()
+
     return ArmIndex(
         side=side,
         qpos=model.jnt_qposadr[joints].copy(),
@@ -82,5 +86,6 @@ def arm_index(model: mujoco.MjModel, side: str) -> ArmIndex:
         bodies=frozenset(bodies),
         lower=model.jnt_range[joints, 0].copy(),
         upper=model.jnt_range[joints, 1].copy(),
-        rest=model.numeric_data[adr : adr + 7].copy(),
+        rest=numeric(f"ready_{side}"),
+        park=numeric(f"park_{side}"),
     )

@@ -110,8 +110,12 @@ class ArmController:
 
     def tracking_error(self) -> float:
         """Distance (m) between the measured grip site and the end of the current move (or the held pose)."""
+        return float(np.linalg.norm(self.tracking_error_xyz()))
+
+    def tracking_error_xyz(self) -> np.ndarray:
+        """The end of the current move (or the held pose) minus the measured grip site (m)."""
         target = self._move.end_pos if self._move else self._hold_pos
-        return float(np.linalg.norm(self.data.site_xpos[self.arm.site] - target))
+        return target - self.data.site_xpos[self.arm.site]
 
     def set_opening(self, width: float) -> None:
         """Command the distance between the finger pads (m); 0 squeezes whatever lies between them."""

@@ -24,10 +24,14 @@ from robot_sim.control import top_down
 #: Finger-pad tips reach this far (m) below the grip site; the palm's underside is this far above it.
 PAD_TIP_BELOW_SITE = 0.02
 PALM_ABOVE_SITE = 0.06
-#: Clearance (m) between the pad tips and the object's support when grasping.
-TIP_CLEARANCE = 0.005
+#: Clearance (m) between the pad tips and the object's support when grasping: below zero, the tips are
+#: aimed a little into the support, so that they slide on it and grip a thin object over its whole height
+#: whatever the arm's few millimetres of tracking error.
+TIP_CLEARANCE = -0.003
 #: Clearance (m) between the palm and the top of the object.
 PALM_CLEARANCE = 0.005
+#: The palm's extent (m) along the closing direction and across it (assets/robot.xml), with 1 cm to spare.
+PALM_LENGTH, PALM_WIDTH = 0.27, 0.07
 #: Opening (m) beyond the object's width while approaching.
 OPEN_MARGIN = 0.05
 #: Widest object (m) across the grip: the open gripper must pass around it with the margin.
@@ -39,7 +43,7 @@ MAX_PAYLOAD = 3.0
 #: The approach starts this far (m) above the grasp, and the pad tips at least :data:`APPROACH_CLEARANCE`
 #: above the object's top.
 APPROACH_HEIGHT = 0.10
-APPROACH_CLEARANCE = 0.04
+APPROACH_CLEARANCE = 0.025
 #: The lift raises the grasp by at least this much (m), and the object's bottom at least
 #: :data:`LIFT_CLEARANCE` above the highest obstacle nearby.
 LIFT_HEIGHT = 0.15
@@ -53,6 +57,7 @@ class GraspPlan:
     Attributes:
         pregrasp: above the object, fingers open; grasp: where the fingers close; lifted: after the lift.
         rot: gripper orientation (pointing down, closing along the grip direction).
+        yaw: the gripper's yaw in ``rot`` (rad).
         width: the width the fingers close on (m).
         depth: how far (m) the grip site sits above the object's bottom.
         height: the object's height (m).
@@ -62,6 +67,7 @@ class GraspPlan:
     grasp: np.ndarray
     lifted: np.ndarray
     rot: np.ndarray
+    yaw: float
     width: float
     depth: float
     height: float
@@ -71,20 +77,26 @@ class GraspPlan:
         return [(self.pregrasp, self.rot), (self.grasp, self.rot), (self.lifted, self.rot)]
 
 
-def grip_direction(size: np.ndarray, yaw: float) -> tuple[float, float] | None:
-    """Direction the fingers close along and the width they close on: the object's y side if it fits, else x;
-    None when neither fits (``too wide``)."""
-    for extra, width in ((0.0, size[1]), (math.pi / 2, size[0])):
-        if width <= MAX_GRIP_WIDTH + 1e-9:
-            return (yaw + extra + math.pi / 2) % math.pi - math.pi / 2, float(width)  # the gripper is symmetric
-    return None
+def grip_directions(size: np.ndarray, yaw: float) -> list[tuple[float, float]]:
+    """The directions the fingers may close along, with the width they close on: across the object's y side
+    and its x side, those that fit the gripper, y first (none: ``too wide``)."""
+    return [
+        ((yaw + extra + math.pi / 2) % math.pi - math.pi / 2, float(width))  # the gripper is symmetric
+        for extra, width in ((0.0, size[1]), (math.pi / 2, size[0]))
+        if width <= MAX_GRIP_WIDTH + 1e-9
+    ]
+
+
+def palm_rectangle(position: np.ndarray, grip_yaw: float) -> tuple[tuple[float, float], tuple[float, float], float]:
+    """The palm's footprint over a grasp at ``position`` closing along ``grip_yaw``: ``((x, y), (sx, sy), yaw)``."""
+    return (float(position[0]), float(position[1])), (PALM_WIDTH, PALM_LENGTH), grip_yaw  # long across grip_yaw
 
 
 def envelope(size: np.ndarray, mass: float) -> str:
     """The reason an object is outside the grasp envelope (``too heavy``, ``too wide``, ``too thin``), or ''."""
     if mass > MAX_PAYLOAD:
         return reasons.TOO_HEAVY
-    if min(size[0], size[1]) > MAX_GRIP_WIDTH + 1e-9:
+    if not grip_directions(size, 0.0):
         return reasons.TOO_WIDE
     if size[2] < MIN_HEIGHT:
         return reasons.TOO_THIN
@@ -95,16 +107,17 @@ def grasp_height(centre_z: float, height: float) -> float:
     """Grip-site height of a grasp of an object ``height`` tall centred at ``centre_z``: as low as the pad
     tips (above the support) and the palm (above the top) allow, so that the pads cover most of it."""
     bottom, top = centre_z - height / 2, centre_z + height / 2
-    return max(bottom + PAD_TIP_BELOW_SITE + TIP_CLEARANCE, top - PALM_ABOVE_SITE - PALM_CLEARANCE)
+    return max(bottom + PAD_TIP_BELOW_SITE + TIP_CLEARANCE, top - PALM_ABOVE_SITE + PALM_CLEARANCE)
 
 
-def plan(position: np.ndarray, size: np.ndarray, yaw: float, clear_z: float = -math.inf) -> GraspPlan | None:
+def plan(position: np.ndarray, size: np.ndarray, yaw: float, clear_z: float = -math.inf, direction: int = 0) -> GraspPlan | None:
     """The top-down grasp of an object (centre ``position``, full extents ``size``, ``yaw``), lifting its
-    bottom above ``clear_z``; None when it is too wide for the gripper."""
-    direction = grip_direction(size, yaw)
-    if direction is None:
+    bottom above ``clear_z``, closing along the ``direction``-th of :func:`grip_directions`; None when
+    there is no such direction (too wide)."""
+    directions = grip_directions(size, yaw)
+    if direction >= len(directions):
         return None
-    grip_yaw, width = direction
+    grip_yaw, width = directions[direction]
     height = float(size[2])
     z = grasp_height(float(position[2]), height)
     bottom, top = position[2] - height / 2, position[2] + height / 2
@@ -117,6 +130,7 @@ def plan(position: np.ndarray, size: np.ndarray, yaw: float, clear_z: float = -m
         grasp=grasp,
         lifted=np.array([grasp[0], grasp[1], lift_z]),
         rot=top_down(grip_yaw),
+        yaw=grip_yaw,
         width=width,
         depth=float(depth),
         height=height,

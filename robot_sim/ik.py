@@ -18,6 +18,8 @@ DAMPING = 0.05
 MAX_STEP = 0.15
 #: Pull towards the rest posture in the null space of the task (per iteration).
 POSTURE_GAIN = 0.05
+#: Within this distance (m) of the target the pull stops, so that it neither biases nor stalls the solution.
+POSTURE_RADIUS = 0.01
 
 
 @dataclass(frozen=True)
@@ -72,10 +74,13 @@ def dls_step(
 def step_towards(
     model: mujoco.MjModel, scratch: mujoco.MjData, arm: ArmIndex, q: np.ndarray, pos: np.ndarray, rot: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """One IK step from ``q``; returns the new angles (within joint limits) and the error before the step."""
+    """One IK step from ``q``; returns the new angles (within joint limits) and the error before the step.
+
+    The rest-posture pull stops within :data:`POSTURE_RADIUS` of the target, as in :func:`solve`."""
     forward(model, scratch, arm, q)
     err = pose_error(scratch, arm.site, pos, rot)
-    return np.clip(q + dls_step(model, scratch, arm, err, q), arm.lower, arm.upper), err
+    gain = POSTURE_GAIN if np.linalg.norm(err[:3]) > POSTURE_RADIUS else 0.0  # near the target the pull would fight it
+    return np.clip(q + dls_step(model, scratch, arm, err, q, gain), arm.lower, arm.upper), err
 
 
 def solve(
@@ -92,7 +97,7 @@ def solve(
         err = pose_error(scratch, arm.site, pos, rot)
         if np.linalg.norm(err[:3]) < 5e-4 and np.linalg.norm(err[3:]) < 5e-3:
             break
-        gain = POSTURE_GAIN if np.linalg.norm(err[:3]) > 0.01 else 0.0
+        gain = POSTURE_GAIN if np.linalg.norm(err[:3]) > POSTURE_RADIUS else 0.0
         q = np.clip(q + dls_step(model, scratch, arm, err, q, gain), arm.lower, arm.upper)
     else:
         forward(model, scratch, arm, q)

@@ -7,9 +7,11 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from robot_sim import container
 from robot_sim.arm import SIDES
 from robot_sim.control import ArmController
 from robot_sim.perception import HeadCamera, Observation
+from robot_sim.scene import _rects_overlap as rects_overlap
 from robot_sim.world import World
 
 #: Control ticks per second: IK and skill decisions run at this rate, physics at 1 / timestep (500 Hz).
@@ -22,11 +24,26 @@ NEIGHBOURHOOD = 0.25
 
 @dataclass(frozen=True)
 class Grasp:
-    """An object held by one hand: its name, how far (m) the grip site sits above its bottom, its height (m)."""
+    """An object held by one hand.
+
+    Attributes:
+        object: its name.
+        depth: how far (m) the grip site sits above its bottom.
+        height: its height (m).
+        origin: where the grip site was when the hand closed on it (to put it back).
+        size, shape: its extents and shape as the camera saw them.
+        yaw_offset: its yaw minus the gripper's (rad), fixed while it is held.
+        width: the width the fingers closed on (m).
+    """
 
     object: str
     depth: float
     height: float
+    origin: np.ndarray
+    size: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    shape: str = "box"
+    yaw_offset: float = 0.0
+    width: float = 0.0
 
 
 class Robot:
@@ -41,7 +58,7 @@ class Robot:
         arms: an :class:`ArmController` per side.
         held: hand -> what it holds (set by lift, cleared by drop or a slip).
         dropped: objects released into the box, in order.
-        piles: height (m) of what was dropped on each spot of the box, by spot index.
+        placed: where dropped objects lie in the box: (centre xy, half extents xy, top z) each.
     """
 
     def __init__(self, world: World, control_rate: float = CONTROL_RATE, camera: HeadCamera | None = None):
@@ -52,7 +69,7 @@ class Robot:
         self.steps_per_tick = max(1, round(1.0 / (control_rate * self.model.opt.timestep)))
         self.held: dict[str, Grasp] = {}
         self.dropped: list[str] = []
-        self.piles: dict[int, float] = {}
+        self.placed: list[tuple[np.ndarray, np.ndarray, float]] = []
         self._robot_bodies = frozenset().union(*(a.bodies for a in world.arms.values()))
         self._shoulders = {s: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, s[0] + "_shoulder") for s in SIDES}
 
@@ -78,6 +95,24 @@ class Robot:
         except KeyError:
             return Observation(name, 0.0, False)
 
+    def in_box(self, name: str, released: tuple[np.ndarray, float, np.ndarray, str] | None = None) -> bool:
+        """Whether ``name`` rests in the box, as the robot knows it: its footprint as the camera sees it (or,
+        when the box walls hide it, as it was ``released``: centre, yaw, size, shape), and contacts with the
+        box bottom or with what it dropped there (:mod:`robot_sim.container`)."""
+        obs = self.look(name)
+        if obs.visible:
+            centre, yaw, size, shape = obs.position, obs.yaw, obs.size, obs.shape
+        elif released is not None:
+            centre, yaw, size, shape = released
+        else:
+            return False
+        c, s = np.cos(yaw), np.sin(yaw)
+        rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        box = self.world.scene.box
+        inside = {n: True for n in self.dropped if n != name}
+        inside[name] = container.within_walls(box, container.footprint(np.asarray(centre), rot, np.asarray(size), shape))
+        return name in container.resting(self.model, self.data, box, inside)
+
     def mass_of(self, name: str) -> float:
         """The mass (kg) of object ``name`` from the robot's object models (what a pose estimator matches the
         camera's view against), 0 for an unknown name."""
@@ -93,6 +128,18 @@ class Robot:
                 continue
             obs = self.look(name)
             if obs.visible and np.linalg.norm(obs.position[:2] - position[:2]) < radius:
+                top = max(top, float(obs.position[2] + obs.size[2] / 2))
+        return top
+
+    def top_under(self, rect, exclude: str = "") -> float:
+        """The highest top (z) of what the camera sees whose footprint overlaps ``rect`` (``((x, y), (sx,
+        sy), yaw)``), the table's height when nothing does."""
+        top = self.world.scene.table.height
+        for name in self.world.scene.names:
+            if name == exclude or self.holder(name) is not None:
+                continue
+            obs = self.look(name)
+            if obs.visible and rects_overlap(rect, ((obs.position[0], obs.position[1]), (obs.size[0], obs.size[1]), obs.yaw)):
                 top = max(top, float(obs.position[2] + obs.size[2] / 2))
         return top
 

@@ -96,7 +96,7 @@ class RobotStart:
 
     Attributes:
         base: (x, y) of the torso; the table and objects are in world coordinates.
-        right: 7 joint angles (rad) of the right arm, or None for the ready posture.
+        right: 7 joint angles (rad) of the right arm, or None for the park posture.
         left: the same for the left arm.
     """
 

@@ -15,11 +15,13 @@ IK reachability as arm choice (:mod:`robot_sim.reach`) before the arm moves.
 from __future__ import annotations
 
 import enum
+import math
 
 import numpy as np
 
 from robot_sim import grasp as grasping
 from robot_sim.arm import MAX_OPENING
+from robot_sim.control import top_down
 from robot_sim.perception import Observation
 from robot_sim.reach import reach
 from robot_sim.reasons import (  # noqa: F401  (the vocabulary, re-exported for skill users)
@@ -39,12 +41,23 @@ from robot_sim.robot import Grasp, Robot
 #: Opening (m) beyond the object's width while approaching.
 OPEN_MARGIN = grasping.OPEN_MARGIN
 APPROACH_HEIGHT = grasping.APPROACH_HEIGHT
-#: The held object's bottom clears the box rim by this much (m) before release.
-RIM_CLEARANCE = 0.03
-#: Sideways spacing (m) of the drop spots in the box.
-DROP_SPACING = 0.12
-#: Within this distance (m) of the end of a move the arm counts as arrived.
+#: The palm clears the box rim by this much (m) at the release; the object's bottom is released at least
+#: this far above the pile below it; the fingers open this much (m) wider than the object to let it go.
+RIM_CLEARANCE = 0.01
+RELEASE_GAP = 0.005
+RELEASE_OPENING = 0.02
+#: Grid step (m) of the drop spots in the box; the least gap between a dropped object and a wall, and
+#: between dropped objects side by side.
+SPOT_STEP = 0.01
+SPOT_MARGIN = 0.025
+SPOT_GAP = 0.02
+#: Within this distance (m) of the end of a move the arm counts as arrived, horizontally and vertically;
+#: a grasp ends within :data:`GRASP_Z_TOLERANCE` in height (the pads of a thin object's grasp are a few
+#: millimetres above the table); a via-point counts as passed within :data:`VIA_TOLERANCE`.
 ARRIVED = 0.008
+ARRIVED_Z = 0.008
+GRASP_Z_TOLERANCE = 0.005
+VIA_TOLERANCE = 0.025
 CLOSE_MIN_TIME, CLOSE_MAX_TIME = 0.3, 0.8
 RELEASE_TIME = 0.4
 #: Simulated seconds a skill keeps looking for an object it cannot see before it fails ``not visible``.
@@ -52,6 +65,15 @@ LOOK_TIME = 0.5
 #: The whole skill fails with ``timeout`` after this many simulated seconds.
 LIFT_TIMEOUT = 10.0
 DROP_TIMEOUT = 10.0
+#: A move whose reference has ended but whose arm stays short of it this long (s) fails ``unreachable``.
+STALL_TIME = 0.6
+#: Speeds (m/s) of the carry and of the last, lowering move before a release.
+SPEED_CARRY, SPEED_LOWER = 0.35, 0.15
+#: Horizontal distance (m) from the carry's straight line within which objects count as obstacles.
+CARRY_CORRIDOR = 0.15
+#: A put-down (recovery) releases the object this far (m) above where it was lifted from; it has this long (s).
+PUT_DOWN_CLEARANCE = 0.004
+RECOVERY_TIMEOUT = 8.0
 
 
 class Status(enum.Enum):
@@ -85,6 +107,9 @@ class Skill:
         self.phase = self.first_phase
         self.started: float | None = None
         self._phase_start = 0.0
+        self._stalled_since: float | None = None
+        self._route: list[tuple[np.ndarray, float]] = []  # via-points still to go, with their speeds
+        self._then = ""
 
     def step(self) -> Status:
         """Decide and set targets for this control tick; never advances the simulation."""
@@ -96,7 +121,10 @@ class Skill:
         elif now - self.started > self.timeout:
             self._halt(TIMEOUT)
             return self.status
-        getattr(self, "_" + self.phase)()  # the method of the current phase
+        if self._route:
+            self._follow()
+        else:
+            getattr(self, "_" + self.phase)()  # the method of the current phase
         return self.status
 
     def cancel(self) -> None:
@@ -134,9 +162,58 @@ class Skill:
         self.status = Status.SUCCESS
         return self.status
 
-    def _arrived(self) -> bool:
+    def _arrived(self, tolerance: float = ARRIVED, z_tolerance: float = ARRIVED_Z) -> bool:
+        """Whether the arm reached the end of its move; fails ``unreachable`` when it stalls short of it for
+        :data:`STALL_TIME` after the reference ended (the arm cannot get there)."""
         arm = self.robot.arms[self.hand]
-        return arm.move_done() and arm.tracking_error() < ARRIVED
+        if not arm.move_done():
+            self._stalled_since = None
+            return False
+        error = arm.tracking_error_xyz()
+        if np.hypot(error[0], error[1]) < tolerance and abs(error[2]) < z_tolerance:
+            self._stalled_since = None
+            return True
+        if self._stalled_since is None:
+            self._stalled_since = self.robot.time
+        elif self.robot.time - self._stalled_since >= STALL_TIME:
+            self._halt(UNREACHABLE)
+        return False
+
+    def _go(self, phase: str, path: list[np.ndarray], then: str, last_speed: float | None = None, last_z_tolerance: float = ARRIVED_Z) -> None:
+        """Move through the via-points ``path`` (at orientation ``self.rot``), shown as ``phase``; on arrival
+        at the last one, enter phase ``then``. ``last_speed`` slows the last move (a descent) and
+        ``last_z_tolerance`` says how close in height it has to end (a grasp of a thin object: closer).
+
+        The via-points before the last one count as reached within :data:`VIA_TOLERANCE`: they only have to
+        keep the hand above what lies below."""
+        n = len(path)
+        self._route = [
+            (np.asarray(p, float), SPEED_CARRY if i < n - 1 or last_speed is None else last_speed,
+             (VIA_TOLERANCE, VIA_TOLERANCE) if i < n - 1 else (ARRIVED, last_z_tolerance))
+            for i, p in enumerate(path)
+        ]
+        self._then = then
+        self._enter(phase)
+        pos, speed, _ = self._route[0]
+        self.robot.arms[self.hand].move_to(pos, self.rot, speed=speed)
+
+    def _follow(self) -> None:
+        if not self._moving_ok():
+            self._route = []
+            return
+        if self._arrived(*self._route[0][2]):
+            self._route.pop(0)
+            if self._route:
+                pos, speed, _ = self._route[0]
+                self.robot.arms[self.hand].move_to(pos, self.rot, speed=speed)
+            else:
+                self._enter(self._then)
+        if self.status is not Status.RUNNING:
+            self._route = []
+
+    def _moving_ok(self) -> bool:
+        """Checked every tick of a move; False ends the move (the method has failed the skill)."""
+        return True
 
     def _reachable(self, *poses: tuple[np.ndarray, np.ndarray]) -> bool:
         """Whether IK reaches every pose in turn from the arm's commanded posture."""
@@ -163,10 +240,20 @@ class Locate(Skill):
 
 
 def plan_lift(robot: Robot, obs: Observation) -> grasping.GraspPlan:
-    """The grasp of a seen object, lifting it clear of the objects around it (via-point above them)."""
-    plan = grasping.plan(obs.position, obs.size, obs.yaw, robot.obstacle_top(obs.position, exclude=obs.name))
-    assert plan is not None, "checked by grasping.envelope"
-    return plan
+    """The grasp of a seen object, lifting it clear of the objects around it (via-point above them).
+
+    Of the directions the fingers may close along, the one whose palm stays clear of the neighbours'
+    tops (or, when none does, the one with the lowest neighbour under the palm) is taken, the object's
+    y side first."""
+    clear_z = robot.obstacle_top(obs.position, exclude=obs.name)
+    options = []
+    for k in range(len(grasping.grip_directions(obs.size, obs.yaw))):
+        plan = grasping.plan(obs.position, obs.size, obs.yaw, clear_z, direction=k)
+        palm_bottom = plan.grasp[2] + grasping.PALM_ABOVE_SITE
+        under = robot.top_under(grasping.palm_rectangle(plan.grasp, plan.yaw), exclude=obs.name)
+        options.append((max(0.0, under - palm_bottom), k, plan))
+    assert options, "checked by grasping.envelope"
+    return min(options, key=lambda o: (o[0], o[1]))[2]
 
 
 class Lift(Skill):
@@ -207,28 +294,23 @@ class Lift(Skill):
         self.plan = plan_lift(self.robot, obs)
         self.rot, self.width = self.plan.rot, self.plan.width
         self.grasp_pos, self.pregrasp, self.lifted = self.plan.grasp, self.plan.pregrasp, self.plan.lifted
-        self.grip = Grasp(self.object, self.plan.depth, self.plan.height)
+        self.grip = Grasp(self.object, self.plan.depth, self.plan.height, self.plan.grasp.copy(),
+                          tuple(float(v) for v in obs.size), obs.shape, float(obs.yaw - self.plan.yaw), self.plan.width)
         for hand in hands:
             self.hand = hand
-            if self._reachable(*self.plan.poses()):
+            start, _ = self.robot.arms[hand].commanded_pose()
+            path = carry_path(self.robot, start, self.pregrasp, grasping.PAD_TIP_BELOW_SITE, self.object) + [self.grasp_pos]
+            if self._reachable(*[(p, self.rot) for p in path], (self.lifted, self.rot)):
                 break
         else:
             self._fail(UNREACHABLE)
             return
-        arm = self.robot.arms[self.hand]
-        arm.set_opening(self.width + OPEN_MARGIN)
-        arm.move_to(self.pregrasp, self.rot)
-        self._enter("approach")
+        self.robot.arms[self.hand].set_opening(self.width + OPEN_MARGIN)
+        self._go("approach", path, "grip", last_speed=SPEED_LOWER, last_z_tolerance=GRASP_Z_TOLERANCE)
 
-    def _approach(self) -> None:
-        if self._arrived():
-            self.robot.arms[self.hand].move_to(self.grasp_pos, self.rot, speed=0.15)
-            self._enter("descend")
-
-    def _descend(self) -> None:
-        if self._arrived():
-            self.robot.arms[self.hand].set_opening(0.0)
-            self._enter("close")
+    def _grip(self) -> None:
+        self.robot.arms[self.hand].set_opening(0.0)
+        self._enter("close")
 
     def _close(self) -> None:
         t = self._in_phase()
@@ -253,6 +335,74 @@ class Lift(Skill):
             self._succeed()
 
 
+def drop_target(robot: Robot, grip: Grasp, gripper_yaw: float) -> tuple[tuple[np.ndarray, np.ndarray, float], np.ndarray, float]:
+    """Where to release a held object in the box: its footprint there, the grip-site position of the
+    release and the gripper yaw.
+
+    The gripper turns by the least angle that aligns the object with the box's walls. The spot is the
+    lowest free place on a grid of :data:`SPOT_STEP` inside the walls (keeping :data:`SPOT_MARGIN` from
+    them): on the box bottom while there is room, else on the lowest of what was dropped before, the spot
+    nearest to the box's corner closest to the robot first (so that the box fills from one corner).
+    The footprint is (centre, half extents, top height).
+    """
+    box, table = robot.world.scene.box, robot.world.scene.table
+    centre = np.asarray(box.centre)
+    half = np.array(grip.size[:2]) / 2
+    yaw = gripper_yaw
+    if grip.shape != "cylinder":
+        options = []
+        for k in range(4):  # object yaw k * 90 deg; the gripper is symmetric, so half turns are free
+            g = k * math.pi / 2 - grip.yaw_offset
+            turn = (g - gripper_yaw + math.pi / 2) % math.pi - math.pi / 2
+            options.append((abs(turn), k % 2, gripper_yaw + turn))
+        _, odd, yaw = min(options)
+        half = half[::-1] if odd else half
+    room = np.maximum(np.asarray(box.inner_size) / 2 - half - SPOT_MARGIN, 0.0)
+    corners = [centre + np.array([sx, sy]) * room for sx in (-1, 1) for sy in (-1, 1)]
+    base = np.asarray(robot.world.scene.robot.base)
+    corner = min(corners, key=lambda c: float(np.linalg.norm(c - base)))
+    axes = [np.linspace(-r, r, max(1, int(2 * r / SPOT_STEP) + 1)) for r in room]
+    floor0 = table.height + box.wall
+    best = None
+    for dx in axes[0]:
+        for dy in axes[1]:
+            c = centre + [dx, dy]
+            under = [top for pc, ph, top in robot.placed if np.all(np.abs(pc - c) < ph + half)]
+            floor = max(under, default=floor0)
+            key = (round(floor, 2), float(np.linalg.norm(c - corner)))
+            if best is None or key < best[0]:
+                best = (key, c, floor)
+    _, spot, floor = best
+    # the fingers go down into the box as far as the palm clears the rim, and no further than the pile
+    release_z = max(floor + RELEASE_GAP + grip.depth, table.height + box.height + RIM_CLEARANCE - grasping.PALM_ABOVE_SITE)
+    footprint = (spot, half + SPOT_GAP / 2, release_z - grip.depth + grip.height)
+    return footprint, np.array([spot[0], spot[1], release_z]), float(yaw)
+
+
+def clear_height(robot: Robot, start: np.ndarray, end: np.ndarray, depth: float, exclude: str) -> float:
+    """The grip-site height at which what hangs ``depth`` below it clears everything the camera sees near
+    the straight line from ``start`` to ``end`` (and the box rim), by :data:`robot_sim.grasp.LIFT_CLEARANCE`."""
+    box, table = robot.world.scene.box, robot.world.scene.table
+    top = table.height + box.height
+    for f in np.linspace(0.0, 1.0, 6):
+        top = max(top, robot.obstacle_top(start + f * (end - start), exclude=exclude, radius=CARRY_CORRIDOR))
+    return top + grasping.LIFT_CLEARANCE + depth
+
+
+def carry_path(robot: Robot, start: np.ndarray, end: np.ndarray, depth: float, exclude: str) -> list[np.ndarray]:
+    """Via-points from ``start`` to ``end`` for what hangs ``depth`` below the grip site: up to
+    :func:`clear_height` (when below it), across to above ``end`` (a straight line between two points at or
+    above that height stays above it), then down to ``end``."""
+    z = max(end[2], clear_height(robot, start, end, depth, exclude))
+    path = []
+    if z > start[2] + 1e-3:
+        path.append(np.array([start[0], start[1], z]))
+    path.append(np.array([end[0], end[1], z]))
+    if z > end[2] + 1e-3:
+        path.append(end.copy())
+    return path
+
+
 class Drop(Skill):
     """Carry a held object over the box, release it and retreat to the ready pose.
 
@@ -261,20 +411,15 @@ class Drop(Skill):
         name: the object; it must be held (by ``hand`` when given).
         hand: the holding hand, or None to use whichever holds ``name``.
 
-    Once started it knows ``spot`` (the box spot it chose), ``over`` and ``release`` (grip-site positions).
+    The carry goes through via-points above what lies between the object and the box. When the drop fails
+    with the object still held (``unreachable``, ``timeout``, a move that stalls), the skill first puts it
+    back where it was lifted from and opens the hand, then fails with that first cause: the arm is free.
+
+    Once started it knows ``footprint`` (where in the box it puts the object), ``path`` (via-points) and
+    ``release``.
     """
 
     timeout = DROP_TIMEOUT
-
-    def drop_spot(self) -> tuple[int, np.ndarray]:
-        """The spot along the box's longer inner side with the lowest pile, and its centre at rim height."""
-        box, table = self.robot.world.scene.box, self.robot.world.scene.table
-        long_axis = 0 if box.inner_size[0] >= box.inner_size[1] else 1
-        slots = max(1, int(box.inner_size[long_axis] // DROP_SPACING))
-        i = min(range(slots), key=lambda k: (self.robot.piles.get(k, 0.0), k))
-        spot = np.array([box.centre[0], box.centre[1], table.height + box.height])
-        spot[long_axis] += (i - (slots - 1) / 2) * DROP_SPACING
-        return i, spot
 
     def _start(self) -> None:
         holder = self.robot.holder(self.object)
@@ -286,56 +431,80 @@ class Drop(Skill):
         if not self.robot.holding(self.hand, self.object):
             self._lost()
             return
-        pos, self.rot = arm.commanded_pose()
-        self.spot, spot = self.drop_spot()
+        pos, rot = arm.commanded_pose()
         self.grip = self.robot.held[self.hand]
-        release_z = spot[2] + RIM_CLEARANCE + self.grip.depth
-        self.over = np.array([spot[0], spot[1], max(release_z, pos[2])])
-        self.release = np.array([spot[0], spot[1], release_z])
-        if not self._reachable((self.over, self.rot), (self.release, self.rot)):
-            self._fail(UNREACHABLE)
+        self.footprint, self.release, self.yaw = drop_target(self.robot, self.grip, math.atan2(-rot[0, 1], rot[1, 1]))
+        self.rot = top_down(self.yaw)
+        self.path = carry_path(self.robot, pos, self.release, self.grip.depth, self.object)
+        if not self._reachable(*[(p, self.rot) for p in self.path]):
+            self._halt(UNREACHABLE)
             return
-        arm.move_to(self.over, self.rot)
-        self._enter("carry")
+        self._go("carry", self.path, "lower", last_speed=SPEED_LOWER)
 
     def _lost(self) -> None:
         self.robot.held.pop(self.hand, None)
         self.robot.arms[self.hand].set_opening(MAX_OPENING)
         self._fail(SLIPPED)
 
-    def _carry(self) -> None:
-        if not self.robot.holding(self.hand, self.object):
+    def _moving_ok(self) -> bool:
+        if self.robot.holder(self.object) == self.hand and not self.robot.holding(self.hand, self.object):
             self._lost()
-        elif self._arrived():
-            self.robot.arms[self.hand].move_to(self.release, self.rot, speed=0.15)
-            self._enter("lower")
+            return False
+        return True
 
     def _lower(self) -> None:
-        if not self.robot.holding(self.hand, self.object):
-            self._lost()
-        elif self._arrived():
-            self.robot.arms[self.hand].set_opening(MAX_OPENING)
-            self.robot.held.pop(self.hand)
-            self._enter("release")
+        self.robot.arms[self.hand].set_opening(self.grip.width + RELEASE_OPENING)  # not against the box walls
+        self.robot.held.pop(self.hand)
+        self._enter("release")
 
     def _release(self) -> None:
         if self._in_phase() >= RELEASE_TIME:
-            self.robot.arms[self.hand].move_to(self.release + [0, 0, APPROACH_HEIGHT], self.rot)
+            pos, _ = self.robot.arms[self.hand].commanded_pose()
+            self.robot.arms[self.hand].move_to(pos + [0, 0, APPROACH_HEIGHT], self.rot)
             self._enter("retreat")
 
     def _retreat(self) -> None:
         if not self.robot.arms[self.hand].move_done():
             return
-        obs = self.robot.look(self.object)
-        box = self.robot.world.scene.box
-        if obs.visible and any(abs(obs.position[i] - box.centre[i]) > box.inner_size[i] / 2 for i in range(2)):
+        arm = self.robot.arms[self.hand]
+        arm.move_to(*arm.pose_of(arm.arm.park))  # out of the other arm's way
+        if self.cause:
+            self._fail(self.cause)
+            return
+        bottom = self.release[2] - self.grip.depth
+        released = (np.array([*self.release[:2], bottom + self.grip.height / 2]), self.yaw + self.grip.yaw_offset, np.array(self.grip.size), self.grip.shape)
+        if not self.robot.in_box(self.object, released):
             self._fail(MISSED_BOX)
             return
         self.robot.dropped.append(self.object)
-        self.robot.piles[self.spot] = self.robot.piles.get(self.spot, 0.0) + self.grip.height
-        arm = self.robot.arms[self.hand]
-        arm.move_to(*arm.pose_of(arm.arm.rest))
+        self.robot.placed.append(self.footprint)
         self._succeed()
+
+    # -- recovery -----------------------------------------------------------------------------------
+
+    cause = ""
+
+    def _halt(self, reason: str) -> None:
+        """A failure while the object is held puts it back first (unless halted from outside)."""
+        if reason == CANCELLED or self.cause or self.hand is None or self.robot.holder(self.object) != self.hand:
+            super()._halt(reason)
+            return
+        self.cause = reason
+        self.timeout = self._in_total() + RECOVERY_TIMEOUT
+        arm = self.robot.arms[self.hand]
+        arm.stop()
+        pos, _ = arm.commanded_pose()
+        back = self.grip.origin + [0, 0, PUT_DOWN_CLEARANCE]
+        path = carry_path(self.robot, pos, back, self.grip.depth, self.object)
+        if not self._reachable(*[(p, self.rot) for p in path]):
+            # cannot put it back: straight down onto the table where it is, or released where it is
+            table = self.robot.world.scene.table.height
+            down = np.array([pos[0], pos[1], table + self.grip.depth + PUT_DOWN_CLEARANCE])
+            path = [down] if self._reachable((down, self.rot)) else [pos]
+        self._go("put back", path, "lower", last_speed=SPEED_LOWER)
+
+    def _in_total(self) -> float:
+        return self.robot.time - (self.started if self.started is not None else self.robot.time)
 
 
 def run(robot: Robot, skill: Skill, max_time: float = 30.0) -> Status:

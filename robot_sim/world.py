@@ -7,6 +7,7 @@ import pathlib
 import mujoco
 import numpy as np
 
+from robot_sim import container
 from robot_sim.arm import SIDES, ArmIndex, arm_index
 from robot_sim.scene import Scene, SceneError
 
@@ -103,7 +104,7 @@ class World:
         self.arms: dict[str, ArmIndex] = {side: arm_index(self.model, side) for side in SIDES}
         for side, arm in self.arms.items():
             start = getattr(scene.robot, side)
-            q = arm.rest if start is None else np.clip(np.array(start), arm.lower, arm.upper)
+            q = arm.park if start is None else np.clip(np.array(start), arm.lower, arm.upper)
             self.data.qpos[arm.qpos] = q
             self.data.ctrl[arm.actuators] = q
             self.data.qpos[arm.finger_qpos] = START_FINGER
@@ -136,15 +137,15 @@ class World:
         return self.data.xpos[self.body(name)].copy()
 
     def in_box(self, name: str) -> bool:
-        """Whether object ``name`` lies inside the box: centre within the inner walls and below the rim."""
-        b, t = self.scene.box, self.scene.table
-        p = self.position(name)
-        return bool(
-            abs(p[0] - b.centre[0]) < b.inner_size[0] / 2
-            and abs(p[1] - b.centre[1]) < b.inner_size[1] / 2
-            and t.height < p[2] < t.height + b.height
-        )
+        """Whether object ``name`` rests in the box (:mod:`robot_sim.container`'s judgement, on ground truth)."""
+        return name in self.objects_in_box()
 
     def objects_in_box(self) -> list[str]:
-        """The scene's objects now inside the box, in scene order."""
-        return [n for n in self.scene.names if self.in_box(n)]
+        """The scene's objects now resting in the box, in scene order."""
+        inside = {}
+        for o in self.scene.objects:
+            b = self.body(o.name)
+            corners = container.footprint(self.data.xpos[b], self.data.xmat[b].reshape(3, 3), np.array(o.size), o.shape)
+            inside[o.name] = container.within_walls(self.scene.box, corners)
+        rest = container.resting(self.model, self.data, self.scene.box, inside)
+        return [n for n in self.scene.names if n in rest]

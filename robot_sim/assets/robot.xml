@@ -127,6 +127,10 @@
          upper arms hanging, forearms raised forward -->
     <numeric name="ready_right" data="1.42 -0.12 0.16 -1.90 0.10 2.07 -0.13"/>
     <numeric name="ready_left" data="1.42 0.12 -0.16 -1.90 -0.10 2.07 0.13"/>
+    <!-- the park posture, where an idle arm waits out of the other's way: grippers pointing down at
+         (0.22, -+0.48, 0.97), beside the torso, over the near edge of the table -->
+    <numeric name="park_right" data="1.941 -0.264 0.910 -2.249 0.543 2.143 -0.537"/>
+    <numeric name="park_left" data="1.941 0.264 -0.910 -2.249 -0.543 2.143 0.537"/>
   </custom>
 
   <actuator>

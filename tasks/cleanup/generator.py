@@ -102,7 +102,7 @@ def random_scene(seed: int, objects: int | None = None) -> RandomScene:
         raise ValueError(f"--objects must be an integer from 1 to {MAX_OBJECTS}, got {objects!r}")
     rng = random.Random(seed)
     n = objects if objects is not None else rng.randint(MIN_OBJECTS, MAX_OBJECTS)
-    for _ in range(20):  # a layout that does not fit starts over from a new box
+    for _ in range(60):  # a layout that does not fit starts over from a new box
         built = _Layout(rng, n).build()
         if built is not None:
             scene, stacks = built
