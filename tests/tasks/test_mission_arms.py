@@ -1,0 +1,154 @@
+"""Arms chosen at run time, recovery after a failed drop and the one judgement of "in the box", as simulated."""
+
+import dataclasses
+import json
+
+import mujoco
+import numpy as np
+import pytest
+
+from robot_sim import skills
+from robot_sim.robot import Robot
+from robot_sim.scene import scene_from_dict
+from robot_sim.skills import Status
+from robot_sim.world import World
+from tasks.cleanup import DEMONSTRATIONS, SCENE
+from tasks.cleanup.mission import run_mission
+from ttm.demonstration import Demonstration, Segment, load_demonstrations
+
+
+def _mirrored(doc: dict) -> dict:
+    doc = json.loads(json.dumps(doc))
+    doc["box"]["centre"][1] *= -1
+    for o in doc["objects"]:
+        if "pose" in o:
+            o["pose"] = [o["pose"][0], -o["pose"][1], -(o["pose"][2] if len(o["pose"]) > 2 else 0)]
+        if "offset" in o:
+            o["offset"] = [o["offset"][0], -o["offset"][1]]
+    return doc
+
+
+def _demos(*orders: list[str]) -> list[Demonstration]:
+    """One demonstration per order, lift and drop of each object in turn by the right hand."""
+    demos = []
+    for k, order in enumerate(orders):
+        segs, t = [], 0.0
+        for name in order:
+            segs += [Segment(t, t + 1, "lift", name), Segment(t + 1, t + 2, "drop", name)]
+            t += 2.5
+        demos.append(Demonstration(f"d{k}", {"right": tuple(segs), "left": ()}))
+    return demos
+
+
+def _lifts(result) -> dict[str, str]:
+    return {e.object: e.hand for e in result.events if e.action.startswith("lift") and e.status == "success"}
+
+
+def test_mirrored_default_scene_succeeds_with_the_left_arm():
+    doc = _mirrored(json.loads(SCENE.read_text()))
+    result = run_mission(scene_from_dict(doc, "mirrored"), load_demonstrations(DEMONSTRATIONS))
+    assert result.success, result.message
+    assert result.completed == ("soy_milk", "cereal_bars", "rusk")
+    drops = [e for e in result.events if e.action.startswith("drop") and e.status == "success"]
+    assert {e.hand for e in drops} == {"left"}
+
+
+def test_an_object_only_the_left_arm_reaches_is_taken_by_the_left_arm():
+    doc = {
+        "box": {"centre": [0.42, 0.0], "inner_size": [0.2, 0.24], "height": 0.1},
+        "objects": [{"name": "tea", "size": [0.07, 0.1, 0.06], "mass": 0.2, "pose": [0.45, 0.5, 0]}],
+    }
+    robot = Robot(World(scene_from_dict(doc, "left only")))
+    chooser_scene = robot.world.scene
+    result = run_mission(chooser_scene, _demos(["tea"]), robot=robot)
+    assert result.success, result.message
+    assert _lifts(result) == {"tea": "left"}
+    assert [a.reason for a in result.attempts] == [""]  # no failed try with the right arm first
+    assert robot.world.in_box("tea")
+
+
+def test_objects_far_left_and_far_right_are_taken_by_the_arm_on_their_side():
+    doc = {
+        "box": {"centre": [0.45, 0.0], "inner_size": [0.22, 0.2], "height": 0.1},
+        "objects": [
+            {"name": "jam", "size": [0.07, 0.1, 0.05], "mass": 0.2, "pose": [0.42, 0.42, 0]},
+            {"name": "tea", "size": [0.07, 0.1, 0.06], "mass": 0.2, "pose": [0.42, -0.42, 0]},
+        ],
+    }
+    result = run_mission(scene_from_dict(doc, "both sides"), _demos(["jam", "tea"], ["tea", "jam"]))
+    assert result.success, result.message
+    assert _lifts(result) == {"jam": "left", "tea": "right"}
+
+
+def test_an_object_no_arm_can_clear_fails_once_per_try_with_one_clear_reason():
+    doc = {
+        "box": {"centre": [0.42, 0.45], "inner_size": [0.2, 0.2], "height": 0.1},
+        "objects": [{"name": "tea", "size": [0.07, 0.1, 0.06], "mass": 0.2, "pose": [0.42, -0.55, 0]}],
+    }
+    result = run_mission(scene_from_dict(doc, "too far apart"), _demos(["tea"]))
+    assert not result.success and result.message.startswith("deadlock")
+    assert {a.reason for a in result.attempts} == {"unreachable by either arm"}
+    assert not any(e.action.startswith("lift") for e in result.events)  # no arm ever moved for it
+
+
+def _move_box(robot: Robot, centre) -> None:
+    """Put the box somewhere else mid-run (the world's fixture and the robot's knowledge of it)."""
+    box = robot.world.body("box")
+    robot.model.body_pos[box][:2] = centre
+    robot.world.scene = dataclasses.replace(robot.world.scene, box=dataclasses.replace(robot.world.scene.box, centre=tuple(centre)))
+    mujoco.mj_forward(robot.model, robot.data)
+
+
+def test_a_drop_made_impossible_puts_the_object_back_and_frees_the_arm(robot_in_cleanup=None):
+    robot = Robot(World(scene_from_dict(json.loads(SCENE.read_text()), "cleanup")))
+    start = robot.world.position("soy_milk")
+    lift = skills.Lift(robot, "soy_milk")
+    assert skills.run(robot, lift) is Status.SUCCESS
+    hand = lift.hand
+    _move_box(robot, (0.36, 0.45 if hand == "right" else -0.45))  # beyond the holding arm's reach
+    drop = skills.Drop(robot, "soy_milk")
+    t0 = robot.time
+    assert skills.run(robot, drop) is Status.FAILURE
+    assert drop.reason == "unreachable"
+    for _ in range(25):
+        robot.tick()
+    end = robot.world.position("soy_milk")
+    assert np.linalg.norm(end[:2] - start[:2]) < 0.02 and abs(end[2] - start[2]) < 0.01  # back on the rusk
+    assert robot.held == {} and not any(robot.pads_touching(hand, "soy_milk"))
+    assert robot.time - t0 < skills.DROP_TIMEOUT
+
+
+def test_recovery_in_a_mission_reports_the_first_cause_never_no_free_hand():
+    moved = {}
+
+    def monitor(robot):
+        if robot.held and not moved:  # the first lift has succeeded: take the box away from both arms
+            moved["at"] = robot.time
+            _move_box(robot, (0.9 - 0.2, 0.5))
+
+    scene = scene_from_dict(json.loads(SCENE.read_text()), "cleanup")
+    result = run_mission(scene, load_demonstrations(DEMONSTRATIONS), on_tick=monitor, max_sim_time=60)
+    reasons = [a.reason for a in result.attempts]
+    assert "no free hand" not in reasons and "no free hand" not in result.message
+    assert "unreachable" in reasons or "unreachable by either arm" in reasons
+    assert not result.success
+
+
+def test_a_pile_rising_above_the_rim_is_in_the_box():
+    doc = {
+        "box": {"centre": [0.4, -0.3], "inner_size": [0.2, 0.2], "height": 0.06},
+        "objects": [
+            {"name": "a", "size": [0.12, 0.12, 0.05], "mass": 0.2, "pose": [0.45, 0.2, 0]},
+            {"name": "b", "size": [0.1, 0.1, 0.05], "mass": 0.2, "pose": [0.45, 0.0, 0]},
+            {"name": "c", "size": [0.1, 0.1, 0.05], "mass": 0.2, "pose": [0.6, 0.2, 0]},
+        ],
+    }
+    world = World(scene_from_dict(doc, "pile"))
+    table = world.scene.table.height
+    for name, z in (("a", 0.035), ("b", 0.09)):  # a on the bottom, b on a: its top is above the rim
+        adr = world.model.jnt_qposadr[world.model.body_jntadr[world.body(name)]]
+        world.data.qpos[adr : adr + 7] = [0.4, -0.3, table + z, 1, 0, 0, 0]
+    world.data.qvel[:] = 0
+    world.step(500)
+    assert world.position("b")[2] + 0.025 > table + world.scene.box.height
+    assert world.objects_in_box() == ["a", "b"]
