@@ -26,6 +26,7 @@ Usage with a py_trees tree::
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import io
 import json
@@ -179,15 +180,25 @@ class TickLogVisitor(py_trees.visitors.VisitorBase):
         if not self._visited:
             return
         record = snapshot(self._visited[-1], self._visited, self.tick, self._previous)
-        self._stream.write(json.dumps(record, separators=(",", ":")) + "\n")
-        self._stream.flush()
+        with self._named_errors():
+            self._stream.write(json.dumps(record, separators=(",", ":")) + "\n")
+            self._stream.flush()
         self._previous = record
         self.tick += 1
 
     def close(self) -> None:
         """Close the file (a stream passed in is left open)."""
         if self._owned:
-            self._stream.close()
+            with self._named_errors():
+                self._stream.close()
+
+    @contextlib.contextmanager
+    def _named_errors(self) -> typing.Iterator[None]:
+        """Name the log in a write error (a full disk): the command reports it in one line."""
+        try:
+            yield
+        except OSError as e:
+            raise OSError(e.errno, e.strerror, getattr(self._stream, "name", "the tick log")) from None
 
     def __enter__(self) -> "TickLogVisitor":
         return self

@@ -21,7 +21,7 @@ import time
 import tasks
 from tasks.cli import UsageError
 from tasks.commands.infer import add_inference_flags, inference_params
-from ttm.allen import DEFAULT_MARGIN
+from ttm.allen import DEFAULT_MARGIN, MAX_MARGIN
 from ttm.evaluation import METHODS, Evaluation, Noise, check_noise, evaluate, load_dataset
 from ttm.files import check_output, write_atomic
 from ttm.inference import InferenceParams
@@ -43,7 +43,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", metavar="FILE", help="write the curves here (one object per dataset; an array for several)")
     p.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
     p.add_argument("--margin", type=float, default=DEFAULT_MARGIN,
-                   help=f"soft Allen margin in seconds (default {DEFAULT_MARGIN})")
+                   help=f"soft Allen margin in seconds, 0..{MAX_MARGIN:g} (default {DEFAULT_MARGIN})")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_inference_flags(p)
     p.set_defaults(run=run)
@@ -111,6 +111,8 @@ def checked_options(args: argparse.Namespace) -> tuple[Noise, dict[str, float]]:
         raise UsageError(f"--seed must be >= 0, got {args.seed}")
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    if not 0 <= args.margin <= MAX_MARGIN:
+        raise UsageError(f"--margin must be a number of seconds >= 0 and <= {MAX_MARGIN:g}, got {args.margin}")
     if args.plot and pathlib.Path(args.plot).suffix.lower() != ".png":
         raise UsageError(f"--plot {args.plot}: the figure is written as PNG; name a .png file")
     outputs = [(flag, out) for flag, out in (("--plot", args.plot), ("--json", args.json)) if out]

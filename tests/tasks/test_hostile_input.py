@@ -338,7 +338,7 @@ def test_numeric_flags_have_upper_bounds(capsys, tmp_path, flags, named):
 
 
 @pytest.mark.parametrize("argv, named", [
-    (["--margin", "1e7"], "the margin (s) must be a number >= 0 and <= 60"),
+    (["--margin", "1e7"], "--margin must be a number of seconds >= 0 and <= 60, got 10000000.0"),
     (["--noise", "jitter=1e308"], "noise jitter must be at most 10"),
     (["--noise", "spurious=1e9"], "noise spurious must be at most 10"),
     (["--noise", "drop=2"], "noise drop must be at most 1"),
@@ -446,3 +446,28 @@ def test_impossible_scenes_are_refused_before_the_run(capsys, tmp_path, change, 
     change(doc)
     path = write(tmp_path / "scene.json", doc)
     refused(capsys, ["mission", "cleanup", "--scene", path], path, named, folder=tmp_path)
+
+
+def test_a_full_disk_under_the_tick_log_is_one_line(capsys, tmp_path):
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=16k", "tmpfs", str(disk)], capture_output=True).returncode:
+        pytest.skip("cannot mount a tmpfs here")
+    try:
+        refused(capsys, ["mission", "cleanup", "--json", "--tree-log", disk / "run.jsonl"],
+                f"{disk / 'run.jsonl'}: No space left on device")
+    finally:
+        subprocess.run(["umount", str(disk)], check=True)
+
+
+@pytest.mark.parametrize("change", [
+    lambda d: d.update(weight=0),  # every demonstration weighs nothing: no subtask is inferred
+    lambda d: d.update(tracks={track: [] for track in d["tracks"]}),  # demonstrations without segments
+])
+def test_a_mission_with_nothing_to_do_is_refused(capsys, tmp_path, change):
+    for f in sorted(pathlib.Path(DEMOS).glob("*.json")):
+        doc = json.loads(f.read_text())
+        change(doc)
+        write(tmp_path / f.name, doc)
+    refused(capsys, ["mission", "cleanup", "--demos", tmp_path], tmp_path,
+            "the demonstrations give nothing to do in this scene", folder=tmp_path)
