@@ -4,6 +4,7 @@ one-line exit 2 that names the file or the flag, without a traceback, and leaves
 Device nodes, FIFOs, symlinks, read-only and full file systems are made in temporary folders only.
 """
 
+import contextlib
 import json
 import os
 import pathlib
@@ -66,6 +67,18 @@ def write(path: pathlib.Path, doc) -> pathlib.Path:
     return path
 
 
+@contextlib.contextmanager
+def tmpfs(folder: pathlib.Path, options: str):
+    """A small tmpfs mounted on ``folder`` (made here) for the test; skips where mounting is impossible."""
+    folder.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(folder)], capture_output=True).returncode:
+        pytest.skip(f"cannot mount a tmpfs ({options}) here")
+    try:
+        yield folder
+    finally:
+        subprocess.run(["umount", str(folder)], check=True)
+
+
 @pytest.fixture
 def files(tmp_path):
     """A model, a tick log and an output folder with an old output in it."""
@@ -118,15 +131,9 @@ def test_outputs_onto_folders_fifos_and_devices_are_refused_before_work(capsys, 
 
 @pytest.mark.parametrize("command", ["learn", "infer", "tree render", "eval --json", "mission --tree-log"])
 def test_outputs_in_a_read_only_folder_are_refused_before_work(capsys, files, command):
-    ro = files["tmp"] / "ro"
-    ro.mkdir()
-    if subprocess.run(["mount", "-t", "tmpfs", "-o", "ro,size=16k", "tmpfs", str(ro)], capture_output=True).returncode:
-        pytest.skip("cannot mount a read-only tmpfs here")
-    try:
+    with tmpfs(files["tmp"] / "ro", "ro,size=16k") as ro:
         target = ro / ("t.dot" if "tree" in command else "t.json")
         refused(capsys, COMMANDS[command](files, target), str(target), "Read-only file system", folder=ro)
-    finally:
-        subprocess.run(["umount", str(ro)], check=True)
 
 
 @pytest.mark.parametrize("argv, named", [
@@ -401,11 +408,7 @@ def test_a_signal_mid_write_leaves_no_temporary_file_and_the_old_output(tmp_path
 
 
 def test_a_full_disk_is_one_line_and_keeps_the_old_model(capsys, tmp_path):
-    disk = tmp_path / "disk"
-    disk.mkdir()
-    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(disk)], capture_output=True).returncode:
-        pytest.skip("cannot mount a tmpfs here")
-    try:
+    with tmpfs(tmp_path / "disk", "size=64k") as disk:
         assert main(["learn", DEMO, "-o", str(disk / "m.json")]) == 0
         old = (disk / "m.json").read_bytes()
         with open(disk / "filler", "wb", buffering=0) as f:  # leave less room than the new model needs
@@ -419,8 +422,6 @@ def test_a_full_disk_is_one_line_and_keeps_the_old_model(capsys, tmp_path):
                 f"{disk / 'm.json'}: No space left on device")
         assert (disk / "m.json").read_bytes() == old
         assert sorted(p.name for p in disk.iterdir()) == ["filler", "m.json"]
-    finally:
-        subprocess.run(["umount", str(disk)], check=True)
 
 
 # ------------------------------------------------------------------------------------------------ scenes
@@ -449,15 +450,9 @@ def test_impossible_scenes_are_refused_before_the_run(capsys, tmp_path, change, 
 
 
 def test_a_full_disk_under_the_tick_log_is_one_line(capsys, tmp_path):
-    disk = tmp_path / "disk"
-    disk.mkdir()
-    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=16k", "tmpfs", str(disk)], capture_output=True).returncode:
-        pytest.skip("cannot mount a tmpfs here")
-    try:
+    with tmpfs(tmp_path / "disk", "size=16k") as disk:
         refused(capsys, ["mission", "cleanup", "--json", "--tree-log", disk / "run.jsonl"],
                 f"{disk / 'run.jsonl'}: No space left on device")
-    finally:
-        subprocess.run(["umount", str(disk)], check=True)
 
 
 @pytest.mark.parametrize("change", [
