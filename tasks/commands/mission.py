@@ -17,13 +17,14 @@ import time
 
 from tasks.cli import UsageError
 
-MISSIONS = ("cleanup",)
-
-
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("mission", help="run a mission on the simulated bimanual robot",
-                       description=__doc__.split(":", 1)[1].strip())
-    p.add_argument("mission", choices=MISSIONS, help="the mission to run")
+    from tasks.sweep.command import register as register_sweep
+
+    missions = sub.add_parser("mission", help="run a mission on the simulated bimanual robot, or a sweep of many",
+                              description="run a mission on the simulated bimanual robot, or a sweep of many"
+                              ).add_subparsers(dest="mission", required=True, metavar="MISSION")
+    p = missions.add_parser("cleanup", help="the clean-up mission (the paper's Section V-C)",
+                            description=__doc__.split(":", 1)[1].strip())
     p.add_argument("--scene", metavar="FILE", help="scene JSON (default: the paper's clean-up scene)")
     p.add_argument("--demos", nargs="+", metavar="PATH", help="demonstration files or folders (default: the clean-up demonstrations)")
     p.add_argument("--random-scene", type=int, metavar="SEED",
@@ -37,6 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--skip-missing", action="store_true",
                    help="leave out the subtasks of objects the scene lacks (default: refuse such demonstrations)")
     p.set_defaults(run=run)
+    register_sweep(missions)
 
 
 def _viewer(robot):
