@@ -27,6 +27,7 @@ Usage with a py_trees tree::
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import io
 import json
@@ -192,8 +193,9 @@ class TickLogVisitor(py_trees.visitors.VisitorBase):
         if self.clock is not None:
             record["sim_time"] = round(float(self.clock()), 6)
         if self._stream is not None:
-            self._stream.write(json.dumps(record, separators=(",", ":")) + "\n")
-            self._stream.flush()
+            with self._named_errors():
+                self._stream.write(json.dumps(record, separators=(",", ":")) + "\n")
+                self._stream.flush()
         if self.on_record is not None:
             self.on_record(record)
         self._previous = record
@@ -202,7 +204,16 @@ class TickLogVisitor(py_trees.visitors.VisitorBase):
     def close(self) -> None:
         """Close the file (a stream passed in is left open)."""
         if self._owned and self._stream is not None:
-            self._stream.close()
+            with self._named_errors():
+                self._stream.close()
+
+    @contextlib.contextmanager
+    def _named_errors(self) -> typing.Iterator[None]:
+        """Name the log in a write error (a full disk): the command reports it in one line."""
+        try:
+            yield
+        except OSError as e:
+            raise OSError(e.errno, e.strerror, getattr(self._stream, "name", "the tick log")) from None
 
     def __enter__(self) -> "TickLogVisitor":
         return self
