@@ -11,10 +11,11 @@ allocation), :mod:`bt_nodes.synchronise` (fixed relations between threads at run
 from bt_nodes.hands import DEFAULT_ARMS, HANDS_NAMESPACE, AcquireHand, HandSlot, Thread
 from bt_nodes.selector import (
     BLACKBOARD_NAMESPACE,
+    WAIT_REASONS,
+    AdmissibleSubtasks,
     AdmissibleSubtaskSelector,
+    Attempt,
     default_namespace,
-    failure_reason,
-    hands_needed,
 )
 from bt_nodes.subtask import MissingSkillError, TreeBuildError, build_tree, check_skills, subtask_tree
 from bt_nodes.synchronise import RelationGate, SubtaskParallel, Synchroniser
@@ -23,6 +24,8 @@ from bt_nodes.ticklog import TickLogVisitor, read_tick_log, snapshot
 __all__ = [
     "AcquireHand",
     "AdmissibleSubtaskSelector",
+    "AdmissibleSubtasks",
+    "Attempt",
     "BLACKBOARD_NAMESPACE",
     "DEFAULT_ARMS",
     "HANDS_NAMESPACE",
@@ -34,11 +37,10 @@ __all__ = [
     "Thread",
     "TickLogVisitor",
     "TreeBuildError",
+    "WAIT_REASONS",
     "build_tree",
     "check_skills",
     "default_namespace",
-    "failure_reason",
-    "hands_needed",
     "read_tick_log",
     "snapshot",
     "subtask_tree",

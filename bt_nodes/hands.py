@@ -104,18 +104,20 @@ class Thread(py_trees.composites.Sequence):
         slot: the hand slot its skills were built with.
         actions: the skill behaviours, in order.
 
-    Attributes:
-        hands: 1, the arms it needs (read by a selector running subtasks concurrently).
+    Its arm-taking child is named ``acquire hand (<slot label>)``, so every behaviour of a tree has its
+    own name (and py_trees' blackboard views tell the writers of the hand table apart). On FAILURE its
+    feedback message is the failing child's.
     """
 
     def __init__(self, name: str, slot: HandSlot, actions: typing.Sequence[py_trees.behaviour.Behaviour]):
-        super().__init__(name=name, memory=True, children=[AcquireHand(slot), *actions])
+        super().__init__(name=name, memory=True, children=[AcquireHand(slot, name=f"acquire hand ({slot.label})"), *actions])
         self.slot = slot
-        self.hands = 1
         self._table = _hand_table(self)
 
     def terminate(self, new_status: Status) -> None:
-        """Release the arm on any outcome (done, failed or halted)."""
+        """Pass a failure's reason up; release the arm on any outcome (done, failed or halted)."""
+        if new_status == Status.FAILURE and self.current_child is not None:
+            self.feedback_message = self.current_child.feedback_message
         side = self.slot.side
         if side is None:
             return

@@ -1,57 +1,94 @@
-"""A selector that runs any admissible subtask: the learned temporal constraints as a py_trees composite.
+"""The admissible-subtask composite: run every subtask, each as soon as the learned constraints admit it.
 
 The paper executes a learned task model by proposing "action candidates which do not violate any
 temporal constraint until all actions are executed" and falls back to another candidate when one fails
 (Section V-C: the cereal bars are not visible, so the robot clears the soy milk first, then the cereal
-bars, then the rusk). :class:`AdmissibleSubtaskSelector` is that loop as a composite:
+bars, then the rusk). :class:`AdmissibleSubtaskSelector` (alias :data:`AdmissibleSubtasks`) is that
+loop as a py_trees composite.
 
-* a child is **admissible** when it is not done, every child that must precede it is done, it is not
-  deferred and it has attempts left;
-* a RUNNING child keeps being ticked (no preemption between subtasks);
-* when no child runs, the first admissible child by ``order`` is ticked in the same tick;
-* SUCCESS marks the child done and makes every deferred child admissible again (the world changed),
-  in the same tick;
-* FAILURE defers the child with its reason (the first feedback message down its subtree's current
-  path) and the next admissible child is tried in the same tick; when nothing else is admissible,
-  deferred children are retried directly, on the next tick (a failed child is tried again in the same
-  tick only after another child's success, so a tick ends after at most ``retries`` tries per child);
-* each child has ``retries`` attempts in all;
-* optionally (beyond the paper), ``max_concurrent`` children run at once when the arms they declare
-  (their ``hands`` attribute, see :func:`hands_needed`) are free: two unimanual subtasks, one per arm.
-  A deferred child is retried directly only when no child runs;
-* the selector succeeds when every child is done, and fails with a message starting with
-  ``"deadlock"`` when pending children remain but none can run: for example
+Contract: SUCCESS when every child is done, in an order the constraints admit; FAILURE only when
+pending children remain and none can ever run again (the *deadlock*, explained in the feedback
+message). Neither py_trees' Selector (the first success wins, the order is a priority) nor its
+Sequence (the child order is the order, the first failure loses) has this contract, so this is a
+:class:`py_trees.composites.Composite` of its own; :mod:`bt_nodes.display` draws it with its own symbol
+``{&}`` in py_trees' text and DOT views.
+
+* A child is **admissible** when it is pending (not done), every child that must precede it is done,
+  it does not run, it has attempts left and it is not held back (below).
+* A RUNNING child keeps being ticked (no preemption between subtasks). When fewer than
+  ``max_concurrent`` children run, the first admissible child by ``order`` starts in the same tick,
+  if the arms it needs (``arms_needed``) are free.
+* SUCCESS marks the child done. The world changed: every held-back child is admissible again, in the
+  same tick.
+* FAILURE, with the child's ``feedback_message`` as the reason (a subtask subtree passes its failing
+  leaf's message up; the selector never looks inside a child):
+
+  - a **wait** (the reason starts with one of ``wait_reasons``, by default ``not visible`` and
+    ``blocked``) while another child runs or is admissible **defers** the child: it spends no attempt
+    and waits until the world changes. A child is deferred at most ``max_deferrals`` times; after that,
+    and whenever nothing else can progress, a wait counts as a failure;
+  - any other reason is a **failure** and spends an attempt (``retries`` in all). A failed child is not
+    tried again at the same instant: only after the world changed (another child succeeded, or a
+    postcondition changed), or, when no child runs, ``retry_delay`` after the failure on ``clock``.
+  - the next admissible child is tried in the same tick.
+* Postconditions (``done_when``: child name -> callable) are read at every choice: a pending child
+  whose postcondition holds is done without running (a human co-worker did it); a done child whose
+  postcondition held and stops holding is pending again.
+* With nothing running and nothing admissible, deferred children are retried (their failure then
+  counts); the selector fails when no pending child can ever run again, with a message starting with
+  ``"deadlock"`` that names every pending child, for example
   ``"deadlock: cereal_bars failed 3 times (not visible); rusk waits for soy_milk"``.
+
+Preemption: a higher-priority branch (a guard, a Parallel, a Timeout) stops the selector with INVALID.
+The running children are halted; their attempts are recorded as ``interrupted`` and spend nothing.
+With ``resume=True`` (the default) the records survive, so the next tick continues where the run was:
+done children are never run again, as in py_trees' ``idioms.pick_up_where_you_left_off``.
+``resume=False`` restores reset-on-stop. SUCCESS and FAILURE end a run; the next tick starts afresh.
 
 Constraints are a :class:`~ttm.structure.TaskStructure` (children matched to subtasks by subtask name or
 id), a :class:`networkx.DiGraph` over child names (an edge a -> b means a before b), or a callable
-returning either. A callable is called again at every new choice, so a model updated mid-run (a new
-demonstration, a ``forbid``) changes the next choice, never the running child. Constraint nodes that
-name no child (a subtask new to an updated model) do not block anything themselves, but precedence
-through them holds (a -> x -> b still orders a before b). Static constraints must match the children:
-a node that names no child is reported at construction (it is most likely a typo).
+returning either. A callable is called again at every choice, so a model updated mid-run (a new
+demonstration, a ``forbid``) changes the next choice, never a running child; a DiGraph edited in place
+counts too. Children that no constraint names are unconstrained. Constraint nodes that name no child
+are errors that say which: static constraints are checked at construction; a callable's first read of a
+run raises :class:`ValueError` naming the unmatched subtasks and the children (most likely a typo, which
+would silently change the order); a later read of the same run (a model that grew a subtask while the
+robot works) logs one warning per new name and keeps precedence through it (a -> x -> b still orders a
+before b).
 
-Blackboard: the records are written, whenever they change, under ``namespace`` (default
-``/admissible/<name>``, the selector's name with every character but letters, digits and ``_`` replaced
-by ``_``):
+Blackboard: the records are written by the tick (never by ``__init__``) under ``namespace`` (default
+``/admissible/<name>``, every character but letters, digits and ``_`` replaced by ``_``; two selectors
+whose different names sanitise to one namespace are refused):
 
-========== =================================================================
-key        value
-========== =================================================================
-done       list of child names, in the order they succeeded
-deferred   dict child name -> reason, the children waiting for the world to change
-attempts   dict child name -> attempts started
-failures   dict child name -> reason of its last failure
-running    list of the running children's names (one, or up to ``max_concurrent``)
-========== =================================================================
+=========== ==================================================================
+key         value
+=========== ==================================================================
+done        list of child names, in the order they became done
+skipped     list of the done children whose postcondition held before they ran
+deferred    dict child name -> reason, the children waiting for the world to change
+deferrals   dict child name -> times deferred
+attempts    dict child name -> attempts spent (started, not deferred, not interrupted)
+failures    dict child name -> reason of its last failure
+retry_at    dict child name -> the ``clock`` time of its retry, for failed children
+running     list of the running children's names, in the order they started
+history     tuple of :class:`Attempt`, every attempt of the run in the order it ended
+=========== ==================================================================
 
 The same records are properties of the selector (:attr:`~AdmissibleSubtaskSelector.done`, ...).
+
+Cost: a choice costs O(1) plus the children held back (the admissible children are kept sorted by
+preference, and each child keeps the count of its pending predecessors, updated when a child is done);
+a change of the constraints costs one recompilation.
 """
 
 from __future__ import annotations
 
+import bisect
+import logging
 import re
+import time
 import typing
+import dataclasses
 from dataclasses import dataclass
 
 import networkx as nx
@@ -67,8 +104,15 @@ Order = typing.Union[typing.Sequence[str], typing.Callable[[str], typing.Any]]
 BLACKBOARD_NAMESPACE = "/admissible"
 """Parent namespace of every selector's records (``/admissible/<name>/done``, ...)."""
 
-RECORD_KEYS = ("done", "deferred", "attempts", "failures", "running")
+RECORD_KEYS = ("done", "skipped", "deferred", "deferrals", "attempts", "failures", "retry_at", "running", "history")
 """The record keys each selector writes to its blackboard namespace."""
+
+WAIT_REASONS = ("not visible", "blocked")
+"""Default prefixes of the failure reasons that mean "wait until the world changes"."""
+
+_log = logging.getLogger(__name__)
+_RUNNING, _SUCCESS = Status.RUNNING, Status.SUCCESS
+_NEVER = float("inf")  # the retry time of a failed child when ``retry_delay`` is None
 
 
 def default_namespace(name: str) -> str:
@@ -76,49 +120,123 @@ def default_namespace(name: str) -> str:
     return f"{BLACKBOARD_NAMESPACE}/{re.sub(r'[^A-Za-z0-9_]', '_', name) or '_'}"
 
 
+@dataclass(frozen=True, slots=True)
+class Attempt:
+    """One attempt at a child, from the tick it started to the tick it ended.
+
+    Attributes:
+        child: the child's name.
+        start_tick, end_tick: the selector's ticks of this run (from 1).
+        status: ``success``, ``failure`` (an attempt spent), ``deferred`` (a wait: no attempt spent) or
+            ``interrupted`` (halted by a preemption: no attempt spent).
+        reason: the child's feedback message on failure or deferral, why it was interrupted otherwise.
+        start_time, end_time: the selector's ``clock`` at the start and at the end.
+    """
+
+    child: str
+    start_tick: int
+    end_tick: int
+    status: str
+    reason: str
+    start_time: float
+    end_time: float
+
+
+def _fast_init(fields: tuple[str, ...]) -> typing.Callable[..., None]:
+    """An ``__init__`` for a frozen slots dataclass that writes its slots directly.
+
+    The generated one calls ``object.__setattr__`` once per field (about 2 us for :class:`Attempt`,
+    here 0.6 us); the selector builds one record per attempt in its hot path. Freezing is unchanged:
+    assignment after construction still raises ``FrozenInstanceError``.
+    """
+    setters = [getattr(Attempt, f).__set__ for f in fields]
+    s0, s1, s2, s3, s4, s5, s6 = setters
+
+    def __init__(self, child, start_tick, end_tick, status, reason, start_time, end_time):  # noqa: N807
+        s0(self, child)
+        s1(self, start_tick)
+        s2(self, end_tick)
+        s3(self, status)
+        s4(self, reason)
+        s5(self, start_time)
+        s6(self, end_time)
+
+    return __init__
+
+
+Attempt.__init__ = _fast_init(tuple(f.name for f in dataclasses.fields(Attempt)))
+
+
 @dataclass(frozen=True)
 class _Compiled:
-    """Constraints restricted to the children, ready for a cheap admissibility test per choice.
+    """Constraints restricted to the children.
 
     Attributes:
         names: the child names the constraints were compiled for, in child order.
         before: per child, the children that must be done before it (transitively, also through nodes
             that name no child); a child on a cycle lists itself, so it is never admissible.
+        succ: per child, the children it directly precedes (through nodes that name no child); a
+            child's count of pending direct predecessors is updated along these when it is done.
+        pred_count: per child, how many children directly precede it (a child on a cycle counts itself).
         rank: per child, its position in the most often demonstrated order (TaskStructure only).
         alias: subtask id -> child name, so an ``order`` may name subtasks by id.
         external: constraint nodes that name no child.
-        position: child name -> its index among the children.
     """
 
     names: tuple[str, ...]
     before: dict[str, frozenset[str]]
+    succ: dict[str, tuple[str, ...]]
+    pred: dict[str, tuple[str, ...]]
     rank: dict[str, int]
     alias: dict[str, str]
     external: frozenset[str]
-    position: dict[str, int]
 
 
 def _compile(graph: nx.DiGraph, names: tuple[str, ...], rank: dict[str, int], alias: dict[str, str]) -> _Compiled:
     present = set(names)
-    on_cycle = {n for scc in nx.strongly_connected_components(graph) if len(scc) > 1 for n in scc}
-    on_cycle |= {n for n in nx.nodes_with_selfloops(graph)}
-    before = {}
+    # ancestors per strongly connected component, in topological order: one pass over the condensation
+    dag = nx.condensation(graph)
+    members = nx.get_node_attributes(dag, "members")
+    cyclic = {c for c, m in members.items() if len(m) > 1} | {dag.graph["mapping"][n] for n in nx.nodes_with_selfloops(graph)}
+    above: dict[int, frozenset] = {}
+    for c in nx.topological_sort(dag):
+        up = set(members[c]) if c in cyclic else set()
+        for p in dag.pred[c]:
+            up |= above[p] | members[p]
+        above[c] = frozenset(up)
+    mapping = dag.graph["mapping"]
+    before = {n: above[mapping[n]] & present if n in mapping else frozenset() for n in names}
+    # direct predecessors among the children, walking back through nodes that name no child
+    pred: dict[str, tuple[str, ...]] = {}
     for n in names:
-        if n in graph:
-            ancestors = nx.ancestors(graph, n) & present
-            before[n] = frozenset(ancestors | {n}) if n in on_cycle else frozenset(ancestors)
-        else:
-            before[n] = frozenset()
-    position = {n: i for i, n in enumerate(names)}
-    return _Compiled(names, before, rank, alias, frozenset(set(graph.nodes) - present), position)
+        if n not in graph:
+            pred[n] = ()
+            continue
+        if n in before[n]:  # on a cycle: it waits for itself, so it is never admissible
+            pred[n] = tuple(before[n])
+            continue
+        found, seen, stack = set(), set(), list(graph.pred[n])
+        while stack:
+            p = stack.pop()
+            if p in seen:
+                continue
+            seen.add(p)
+            if p in present:
+                found.add(p)
+            else:
+                stack.extend(graph.pred[p])
+        pred[n] = tuple(found)
+    succ: dict[str, list[str]] = {n: [] for n in names}
+    for n, ps in pred.items():
+        for p in ps:
+            succ[p].append(n)
+    return _Compiled(names, before, {n: tuple(v) for n, v in succ.items()}, pred, rank, alias, frozenset(set(graph.nodes) - present))
 
 
 def _structure_graph(structure: TaskStructure, names: tuple[str, ...]) -> tuple[nx.DiGraph, dict[str, int], dict[str, str]]:
     """The precedence of ``structure`` over child names (unmatched subtasks keep their id)."""
     present = set(names)
-    alias = {}
-    for s in structure.subtasks:
-        alias[s.id] = s.name if s.name in present else s.id
+    alias = {s.id: s.name if s.name in present else s.id for s in structure.subtasks}
     graph = nx.DiGraph()
     graph.add_nodes_from(alias.values())
     graph.add_edges_from((alias[a], alias[b]) for a, b in structure.precedence)
@@ -130,51 +248,48 @@ def _plural(n: int, word: str) -> str:
     return f"{n} {word}" if n == 1 else f"{n} {word}s"
 
 
-def hands_needed(behaviour: py_trees.behaviour.Behaviour, every: int) -> int:
-    """The arms a child declares in its ``hands`` attribute; a child that declares none needs ``every`` arm."""
-    hands = getattr(behaviour, "hands", None)
-    return hands if isinstance(hands, int) and not isinstance(hands, bool) else every
+def _positive(name: str, what: str, value: typing.Any, least: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < least:
+        raise ValueError(f"{name}: {what} must be an integer >= {least}, got {value!r}")
+    return value
 
 
-def failure_reason(behaviour: py_trees.behaviour.Behaviour) -> str:
-    """Why ``behaviour`` failed: the first feedback message along its current path, from the top down."""
-    node: py_trees.behaviour.Behaviour | None = behaviour
-    while node is not None:
-        if node.feedback_message:
-            return node.feedback_message
-        if isinstance(node, py_trees.decorators.Decorator):
-            node = node.decorated
-        else:
-            node = getattr(node, "current_child", None)
-    return f"{behaviour.name} failed without a message"
+class AdmissibleSubtaskSelector(py_trees.composites.Composite):
+    """Runs every child, each as soon as its predecessors are done, falling back to another on failure.
 
-
-class AdmissibleSubtaskSelector(py_trees.composites.Selector):
-    """Ticks any child whose predecessors are done, falling back to another one when a child fails.
-
-    A subclass of :class:`py_trees.composites.Selector` with memory, so every py_trees display draws it
-    as a selector. See the module documentation for the semantics and the blackboard records.
+    A :class:`py_trees.composites.Composite`, not a Selector or a Sequence: it succeeds when all children
+    are done in any admissible order and fails only in a deadlock (see the module documentation for the
+    semantics and the blackboard records).
 
     Args:
         name: the behaviour name; also names the blackboard namespace.
         constraints: a TaskStructure, a DiGraph over child names, or a callable returning either,
-            called again at every new choice.
+            called again at every choice.
         children: the subtask subtrees; names must be unique (they are the keys of every record).
         order: which admissible child to prefer: a list of child names (or subtask ids; unlisted
             children come after the listed ones) or a key function ``name -> sortable`` called at each
             choice. Ties, and the default, follow the most often demonstrated order of a TaskStructure,
             then the child name.
-        retries: attempts each child gets in all (>= 1).
-        namespace: the blackboard namespace of the records (default :func:`default_namespace`; give
-            selectors of the same name distinct namespaces).
-        max_concurrent: how many children may run at once (beyond the paper; default 1). With more
-            than one, a child starts only when the arms it declares (:func:`hands_needed`) are free.
-        hands: the robot's arms, shared by concurrent children.
+        retries: attempts each child may spend in all (>= 1).
+        namespace: the blackboard namespace of the records (default :func:`default_namespace`).
+        max_concurrent: how many children may run at once (beyond the paper; default 1).
+        arms: the robot's arms, shared by concurrent children.
+        arms_needed: child name -> the arms it needs; a child not listed needs every arm (so with
+            ``max_concurrent > 1`` it runs alone).
+        resume: keep the records when stopped with INVALID (preempted), to continue the run.
+        done_when: child name -> postcondition, read at every choice.
+        wait_reasons: failure reasons (by prefix) that defer instead of spending an attempt.
+        max_deferrals: how often a child may be deferred (>= 0).
+        retry_delay: ``clock`` time after a failure at which the child is retried when nothing runs
+            and the world did not change (default 1.0; None: never by time alone).
+        clock: the time of the tree (default :func:`time.monotonic`; a simulation passes its own), for
+            ``retry_delay`` and the times of :class:`Attempt`.
 
     Raises:
-        ValueError: for duplicate child names, ``retries``, ``max_concurrent`` or ``hands`` below 1, static
-            constraints naming a subtask that is no child, or (with ``max_concurrent > 1``) a child that
-            declares more arms than ``hands``.
+        ValueError: for duplicate child names, a bad number, static constraints naming a subtask that
+            is no child, ``arms_needed``/``done_when`` naming no child, a child that needs more arms than
+            ``arms`` (with ``max_concurrent > 1``), or a namespace that another selector's name
+            sanitises to.
         TypeError: for constraints of another type.
     """
 
@@ -187,39 +302,69 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
         retries: int = 3,
         namespace: str | None = None,
         max_concurrent: int = 1,
-        hands: int = 2,
+        arms: int = 2,
+        arms_needed: typing.Mapping[str, int] | None = None,
+        resume: bool = True,
+        done_when: typing.Mapping[str, typing.Callable[[], bool]] | None = None,
+        wait_reasons: typing.Iterable[str] = WAIT_REASONS,
+        max_deferrals: int = 10,
+        retry_delay: float | None = 1.0,
+        clock: typing.Callable[[], float] = time.monotonic,
     ):
-        super().__init__(name=name, memory=True, children=children)
-        if isinstance(retries, bool) or not isinstance(retries, int) or retries < 1:
-            raise ValueError(f"{name}: retries must be an integer >= 1, got {retries!r}")
+        super().__init__(name=name, children=children)
         self.constraints = constraints
         self.order = order
-        self.retries = retries
-        if isinstance(max_concurrent, bool) or not isinstance(max_concurrent, int) or max_concurrent < 1:
-            raise ValueError(f"{name}: max_concurrent must be an integer >= 1, got {max_concurrent!r}")
-        self.max_concurrent = max_concurrent
-        if isinstance(hands, bool) or not isinstance(hands, int) or hands < 1:
-            raise ValueError(f"{name}: hands must be an integer >= 1, got {hands!r}")
-        self.hands = hands
+        self.retries = _positive(name, "retries", retries)
+        self.max_concurrent = _positive(name, "max_concurrent", max_concurrent)
+        self.arms = _positive(name, "arms", arms)
+        self.max_deferrals = _positive(name, "max_deferrals", max_deferrals, least=0)
+        if retry_delay is not None and not retry_delay >= 0:
+            raise ValueError(f"{name}: retry_delay must be >= 0 or None, got {retry_delay!r}")
+        self.retry_delay = retry_delay
+        self.resume = resume
+        self.clock = clock
+        self.wait_reasons = tuple(wait_reasons)
+        self.arms_needed = {n: _positive(name, f"arms_needed[{n!r}]", k) for n, k in (arms_needed or {}).items()}
+        self.done_when = dict(done_when or {})
+        names = {c.name for c in self.children}
+        for what, mapping in (("arms_needed", self.arms_needed), ("done_when", self.done_when)):
+            unknown = sorted(set(mapping) - names)
+            if unknown:
+                raise ValueError(f"{name}: {what} names {', '.join(unknown)}, which match no child (children: {', '.join(sorted(names)) or 'none'})")
         if max_concurrent > 1:  # a child that needs more arms than the robot has could never start
-            greedy = [f"{c.name} ({hands_needed(c, hands)})" for c in self.children if hands_needed(c, hands) > hands]
+            greedy = [f"{n} ({k})" for n, k in self.arms_needed.items() if k > arms]
             if greedy:
-                raise ValueError(f"{name}: children need more than the robot's {_plural(hands, 'arm')}: {', '.join(greedy)}")
+                raise ValueError(f"{name}: children need more than the robot's {_plural(arms, 'arm')}: {', '.join(greedy)}")
         self.namespace = namespace or default_namespace(name)
+        self._claim_namespace()
         self._blackboard = self.attach_blackboard_client(name=name, namespace=self.namespace)
         for key in RECORD_KEYS:
             self._blackboard.register_key(key, access=py_trees.common.Access.WRITE)
-        self._cache_key: typing.Any = None
-        self._cache_source: typing.Any = None
-        self._precedence: tuple[_Compiled | None, list[tuple[str, str]]] = (None, [])
+        self._mark = f"bt_nodes.selector:{id(self)}"  # our entry in a DiGraph's __networkx_cache__
+        self._source: typing.Any = None
         self._compiled: _Compiled | None = None
+        self._names: tuple[str, ...] | None = None
+        self._precedence: tuple[_Compiled | None, list[tuple[str, str]]] = (None, [])
+        self._over = True  # no run yet: the first tick starts one
         self._reset_records()
         if not callable(constraints):
-            compiled = self._constraints()
+            compiled = self._read()
             if compiled.external:
                 raise ValueError(
                     f"{name}: the constraints name {', '.join(sorted(map(str, compiled.external)))}, which "
                     f"match no child (children: {', '.join(compiled.names) or 'none'})"
+                )
+
+    def _claim_namespace(self) -> None:
+        """Refuse a namespace that a selector of another name writes already (names that sanitise alike)."""
+        done_key = f"{self.namespace}/done"
+        meta = py_trees.blackboard.Blackboard.metadata.get(done_key)
+        for writer in meta.write if meta else ():
+            other = py_trees.blackboard.Blackboard.clients.get(writer)
+            if other is not None and other != self.name:
+                raise ValueError(
+                    f"selectors {other!r} and {self.name!r} would share the blackboard namespace {self.namespace}; "
+                    "give one of them another name or namespace="
                 )
 
     # ------------------------------------------------------------------------------------------
@@ -228,17 +373,27 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
 
     @property
     def done(self) -> tuple[str, ...]:
-        """Names of the children done in this run, in the order they succeeded."""
+        """Names of the children done in this run, in the order they became done."""
         return tuple(self._done)
 
     @property
+    def skipped(self) -> tuple[str, ...]:
+        """The done children whose postcondition held before they ran (done by someone else)."""
+        return tuple(n for n in self._done if n in self._skipped)
+
+    @property
     def deferred(self) -> dict[str, str]:
-        """Deferred children and why: they wait for another child to succeed (or for a direct retry)."""
-        return dict(self._deferred)
+        """Children waiting for the world to change, and why."""
+        return {n: self._reasons[n] for n, t in self._held.items() if t is None}
+
+    @property
+    def deferrals(self) -> dict[str, int]:
+        """Times each child was deferred in this run."""
+        return dict(self._deferrals)
 
     @property
     def attempts(self) -> dict[str, int]:
-        """Attempts started per child in this run."""
+        """Attempts spent per child in this run (deferred and interrupted ones are not spent)."""
         return dict(self._attempts)
 
     @property
@@ -247,9 +402,19 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
         return dict(self._failures)
 
     @property
+    def retry_at(self) -> dict[str, float]:
+        """Failed children and the ``clock`` time of their retry (sooner if the world changes)."""
+        return {n: t for n, t in self._held.items() if t is not None}
+
+    @property
     def running(self) -> tuple[str, ...]:
         """The names of the running children (at most ``max_concurrent``), in the order they started."""
         return tuple(c.name for c in self._active)
+
+    @property
+    def history(self) -> tuple[Attempt, ...]:
+        """Every attempt of this run that ended, in the order they ended."""
+        return tuple(self._history)
 
     def exhausted(self) -> tuple[str, ...]:
         """Children that are not done and have spent all their attempts."""
@@ -257,7 +422,7 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
 
     def precedence(self) -> list[tuple[str, str]]:
         """The precedence between children as last read, as the transitive reduction (for displays)."""
-        compiled = self._compiled or self._constraints()
+        compiled = self._compiled or self._read()
         if self._precedence[0] is not compiled:
             closure = nx.DiGraph()
             closure.add_nodes_from(compiled.names)
@@ -268,62 +433,139 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
         return list(self._precedence[1])
 
     def admissible(self) -> list[str]:
-        """The admissible children now, in order of preference (this reads the constraints).
-
-        Admissible: not done, not running, not deferred, every predecessor done, attempts left.
-        """
-        return self._candidates(self._constraints(), exclude=set(self.running), retry=False)
+        """The admissible children now, in order of preference (this reads the constraints)."""
+        self._read()
+        return [n for n in self._preferred() if self._may_start(n, 0.0, timed=False)]
 
     def _reset_records(self) -> None:
         self._done: list[str] = []
         self._done_set: set[str] = set()
-        self._deferred: dict[str, str] = {}
+        self._skipped: set[str] = set()
+        self._held: dict[str, float | None] = {}  # held-back children: retry time, None for a wait
+        self._reasons: dict[str, str] = {}
+        self._deferrals: dict[str, int] = {}
         self._attempts: dict[str, int] = {}
         self._failures: dict[str, str] = {}
         self._active: list[py_trees.behaviour.Behaviour] = []
-        self._publish()
+        self._started: dict[str, tuple[int, float]] = {}
+        self._failed_at: dict[str, int] = {}  # child -> the tick of its last failure or deferral
+        self._history: list[Attempt] = []
+        self._postconditions: dict[str, bool] = {}
+        self._tick = 0
+        self._irregular = False  # a child done out of order (a postcondition): count direct predecessors no more
+        self._first_read = True
+        self._warned: set[str] = set()
+        self._waits_changed = True  # skipped, deferred, deferrals, failures, retry_at: published when changed
+        self._rebuild()
 
     def _publish(self) -> None:
-        bb = self._blackboard
-        bb.set("done", list(self._done))
-        bb.set("deferred", dict(self._deferred))
-        bb.set("attempts", dict(self._attempts))
-        bb.set("failures", dict(self._failures))
-        bb.set("running", [c.name for c in self._active])
+        bb = self._blackboard  # attribute writes: py_trees' access checks without set()'s key parsing
+        bb.done = list(self._done)
+        bb.attempts = dict(self._attempts)
+        bb.running = [c.name for c in self._active]
+        bb.history = tuple(self._history)
+        if self._waits_changed:
+            self._waits_changed = False
+            bb.skipped = list(self.skipped)
+            bb.deferred = self.deferred
+            bb.deferrals = dict(self._deferrals)
+            bb.failures = dict(self._failures)
+            bb.retry_at = self.retry_at
 
     # ------------------------------------------------------------------------------------------
-    # Constraints and choice
+    # Children: any change of the child list is noticed at the next choice
     # ------------------------------------------------------------------------------------------
 
-    def _constraints(self) -> _Compiled:
+    def add_child(self, child: py_trees.behaviour.Behaviour) -> typing.Any:  # noqa: D102 (py_trees' docstring)
+        self._names = None
+        return super().add_child(child)
+
+    def remove_child(self, child: py_trees.behaviour.Behaviour) -> int:  # noqa: D102
+        self._names = None
+        return super().remove_child(child)
+
+    def insert_child(self, child: py_trees.behaviour.Behaviour, index: int) -> typing.Any:  # noqa: D102
+        self._names = None
+        return super().insert_child(child, index)
+
+    def replace_child(self, child: py_trees.behaviour.Behaviour, replacement: py_trees.behaviour.Behaviour) -> None:  # noqa: D102
+        self._names = None
+        super().replace_child(child, replacement)
+
+    def remove_all_children(self) -> None:  # noqa: D102
+        self._names = None
+        super().remove_all_children()
+
+    # ------------------------------------------------------------------------------------------
+    # Constraints, counts and choice
+    # ------------------------------------------------------------------------------------------
+
+    def _child_names(self) -> tuple[str, ...]:
+        if self._names is None or len(self._names) != len(self.children):
+            names = tuple(c.name for c in self.children)
+            if len(set(names)) != len(names):
+                dup = sorted({n for n in names if names.count(n) > 1})
+                raise ValueError(f"{self.name}: child names must be unique (duplicates: {', '.join(dup)})")
+            self._names = names
+            self._by_name = {c.name: c for c in self.children}
+        return self._names
+
+    def _read(self) -> _Compiled:
         """Read the constraints (calling a callable) and compile them, reusing the last compilation."""
         source = self.constraints() if callable(self.constraints) else self.constraints
-        names = tuple([c.name for c in self.children])
+        names = self._names
+        if names is None or len(names) != len(self.children):
+            names = self._child_names()
+        compiled = self._compiled
+        if compiled is not None and compiled.names is names:  # the same children: are these the same constraints?
+            if isinstance(source, TaskStructure):
+                if source is self._source or source == self._source:
+                    return compiled
+            elif source is self._source:
+                cache = getattr(source, "__networkx_cache__", None)
+                if isinstance(cache, dict):  # networkx clears it on every edit of the graph: an O(1) test
+                    if self._mark in cache:
+                        return compiled
+                elif self._fingerprint == (tuple(source.succ), tuple(map(tuple, source.succ.values()))):
+                    return compiled
         if isinstance(source, TaskStructure):
-            key: typing.Any = (id(source), names)
-            if key == self._cache_key and source is self._cache_source:
-                return self._compiled
             graph, rank, alias = _structure_graph(source, names)
         elif isinstance(source, nx.DiGraph):
-            # a graph may be edited in place: key it by its adjacency (networkx's own dict, read only)
-            adjacency = source._succ
-            key = (tuple(adjacency), tuple(map(tuple, adjacency.values())), names)
-            if key == self._cache_key:
-                return self._compiled
             graph, rank, alias = source, {}, {}
         else:
             raise TypeError(
                 f"{self.name}: constraints must be a TaskStructure or a networkx DiGraph "
                 f"(or a callable returning one), got {type(source).__name__}"
             )
-        if len(set(names)) != len(names):
-            dup = sorted({n for n in names if names.count(n) > 1})
-            raise ValueError(f"{self.name}: child names must be unique (duplicates: {', '.join(dup)})")
-        self._cache_key, self._cache_source = key, source
-        self._compiled = _compile(graph, names, rank, alias)
-        return self._compiled
+        compiled = _compile(graph, names, rank, alias)
+        if callable(self.constraints) and compiled.external:
+            self._unmatched(compiled)
+        self._source, self._compiled = source, compiled
+        if isinstance(source, nx.DiGraph):
+            cache = getattr(source, "__networkx_cache__", None)
+            if isinstance(cache, dict):
+                cache[self._mark] = True
+            else:
+                self._fingerprint = (tuple(source.succ), tuple(map(tuple, source.succ.values())))
+        self._rebuild()
+        return compiled
 
-    def _sort_key(self, compiled: _Compiled) -> typing.Callable[[str], typing.Any]:
+    def _unmatched(self, compiled: _Compiled) -> None:
+        """A callable named subtasks that are no child: an error on a run's first read, a warning later."""
+        external = sorted(map(str, compiled.external))
+        message = (
+            f"{self.name}: the constraints name {', '.join(external)}, which match no child "
+            f"(children: {', '.join(compiled.names) or 'none'})"
+        )
+        if self._first_read:
+            raise ValueError(message)
+        new = [n for n in external if n not in self._warned]
+        if new:
+            self._warned.update(new)
+            _log.warning("%s; precedence through them still holds", message)
+
+    def _sort_key(self) -> typing.Callable[[str], typing.Any]:
+        compiled = self._compiled
         last = len(compiled.names)
         base = lambda n: (compiled.rank.get(n, last), n)  # noqa: E731
         if self.order is None:
@@ -336,124 +578,303 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
             position.setdefault(compiled.alias.get(n, n), i)
         return lambda n: (position.get(n, len(position)), base(n))
 
-    def _free(self, compiled: _Compiled) -> list[str]:
-        """Pending children with attempts left whose predecessors are all done."""
-        done, attempts, before, limit = self._done_set, self._attempts, compiled.before, self.retries
-        pending = [n for n in compiled.names if n not in done]
-        blocking = set(pending)
-        return [n for n in pending if attempts.get(n, 0) < limit and before[n].isdisjoint(blocking)]
+    def _rebuild(self) -> None:
+        """Counts of pending direct predecessors and the sorted free children, from the records (after a compilation)."""
+        compiled = self._compiled
+        self._waiting: dict[str, int] = {}
+        self._free: list[int] = []  # ranks of the pending, not running children whose direct predecessors are done, sorted
+        if compiled is None:
+            return
+        # a child's rank: its place in the preference (or in the child list, with a key function called per choice)
+        ranked = list(compiled.names) if callable(self.order) else sorted(compiled.names, key=self._sort_key())
+        self._rank = {n: i for i, n in enumerate(ranked)}
+        self._ranked = ranked
+        done = self._done_set
+        if any(not compiled.before[d] <= done for d in done if d in compiled.before):
+            self._irregular = True  # new constraints put a done child after a pending one
+        for n in compiled.names:
+            self._waiting[n] = sum(1 for a in compiled.pred[n] if a not in done)
+            if n not in done and not self._waiting[n] and n not in self._started:
+                self._free.append(self._rank[n])
+        self._free.sort()
 
-    def _candidates(self, compiled: _Compiled, exclude: set[str], retry: bool = True) -> list[str]:
-        """Admissible children by preference; if none (and ``retry``), the deferred ones to retry directly."""
-        free = [n for n in self._free(compiled) if n not in exclude]
-        chosen = [n for n in free if n not in self._deferred] or (free if retry else [])
-        return sorted(chosen, key=self._sort_key(compiled))
+    def _preferred(self) -> typing.Iterable[str]:
+        """The free children by preference (a key function is called at each choice)."""
+        ranked = self._ranked
+        if not callable(self.order):
+            return (ranked[i] for i in self._free)
+        return sorted((ranked[i] for i in self._free), key=self._sort_key())
+
+    def _unfree(self, n: str) -> None:
+        i = bisect.bisect_left(self._free, self._rank[n])
+        if i < len(self._free) and self._free[i] == self._rank[n]:
+            del self._free[i]
+
+    def _refree(self, n: str) -> None:
+        """A child that stopped running without being done is free again (if its predecessors still are done)."""
+        if self._waiting.get(n, 1) == 0 and n not in self._done_set:
+            bisect.insort(self._free, self._rank[n])
+
+    def _mark_done(self, n: str, skipped: bool = False) -> None:
+        self._done.append(n)
+        self._done_set.add(n)
+        if skipped:  # done before its predecessors, maybe: admissibility then checks them all
+            self._skipped.add(n)
+            self._waits_changed = True
+            self._irregular = True
+            self._unfree(n)
+        waiting, done, free, rank = self._waiting, self._done_set, self._free, self._rank
+        for s in self._compiled.succ[n]:
+            waiting[s] -= 1
+            if not waiting[s] and s not in done:
+                bisect.insort(free, rank[s])
+        self._world_changed()
+
+    def _mark_pending(self, n: str) -> None:
+        self._done.remove(n)
+        self._done_set.discard(n)
+        self._skipped.discard(n)
+        self._waits_changed = True
+        self._irregular = True
+        waiting = self._waiting
+        for s in self._compiled.succ[n]:
+            if not waiting[s] and s not in self._done_set:
+                self._unfree(s)
+            waiting[s] += 1
+        if not waiting[n]:
+            bisect.insort(self._free, self._rank[n])
+        self._world_changed()
+
+    def _world_changed(self) -> None:
+        """A child became done, or pending again: what waited or failed may work now."""
+        if self._held:
+            self._held.clear()
+            self._waits_changed = True
+
+    def _check_postconditions(self) -> bool:
+        """Read every postcondition; True when one changed what is done."""
+        changed = False
+        running = {c.name for c in self._active}
+        for n, holds in self.done_when.items():
+            now, before = bool(holds()), self._postconditions.get(n, False)
+            self._postconditions[n] = now
+            if n not in self._waiting or n in running:
+                continue
+            if now and n not in self._done_set:
+                self._mark_done(n, skipped=True)
+                changed = True
+            elif before and not now and n in self._done_set:
+                self._mark_pending(n)
+                changed = True
+        return changed
+
+    def _may_start(self, n: str, now: float, timed: bool = True) -> bool:
+        """Admissible (``timed``: or a failed child whose retry time has come while nothing runs)."""
+        if self._attempts.get(n, 0) >= self.retries:
+            return False
+        if self._irregular and not self._compiled.before[n] <= self._done_set:
+            return False
+        if n in self._held:
+            return timed and self._retry_due(n, now)
+        return True
+
+    def _retry_due(self, n: str, now: float) -> bool:
+        """A failed child is retried by time only while nothing runs, never in the tick it failed."""
+        retry = self._held[n]
+        return retry is not None and not self._active and now >= retry and self._failed_at.get(n) != self._tick
+
+    def _fits(self, n: str) -> bool:
+        used = sum(self.arms_needed.get(c.name, self.arms) for c in self._active)
+        return self.arms_needed.get(n, self.arms) <= self.arms - used
+
+    def _choose(self, now: float) -> py_trees.behaviour.Behaviour | None:
+        """The next child to start in this tick, if one may start and fits the free arms."""
+        if len(self._active) >= self.max_concurrent:
+            return None
+        compiled, names, source = self._compiled, self._names, self._source
+        if callable(self.constraints) or compiled is None or compiled.names is not names or len(names) != len(self.children) \
+                or self.constraints is not source \
+                or not isinstance(source, TaskStructure) and self._mark not in getattr(source, "__networkx_cache__", ()):
+            self._read()  # (static constraints that did not change, for the same children, need no reading)
+        if self.done_when:
+            self._check_postconditions()
+        single = self.max_concurrent == 1
+        if not callable(self.order) and not self._irregular:  # the hot path: the free list is in preference order
+            ranked, attempts, held, limit = self._ranked, self._attempts, self._held, self.retries
+            for pos, i in enumerate(self._free):
+                n = ranked[i]
+                if attempts.get(n, 0) >= limit or n in held and not self._retry_due(n, now):
+                    continue
+                if single or self._fits(n):
+                    del self._free[pos]
+                    return self._by_name[n]
+        else:
+            for n in self._preferred():
+                if self._may_start(n, now) and (single or self._fits(n)):
+                    self._unfree(n)
+                    return self._by_name[n]
+        if self._active or any(t is not None and t != _NEVER for t in self._held.values()):
+            return None
+        # nothing runs and nothing can start: a waiting child is tried again (its failure then counts)
+        for n in self._preferred():
+            if self._held.get(n, 0.0) is None and self._failed_at.get(n) != self._tick and self._attempts.get(n, 0) < self.retries \
+                    and (not self._irregular or self._compiled.before[n] <= self._done_set):
+                self._unfree(n)
+                return self._by_name[n]
+        return None
 
     # ------------------------------------------------------------------------------------------
     # Tick
     # ------------------------------------------------------------------------------------------
 
     def tick(self) -> typing.Iterator[py_trees.behaviour.Behaviour]:
-        """Tick the running children, then choose admissible ones until enough run or none is left.
+        """Tick the running children, then start admissible ones until enough run or none is left.
 
         Yields:
             the behaviours ticked, this one last.
         """
         self.logger.debug(f"{self.__class__.__name__}.tick()")
         if self.status != Status.RUNNING:
-            for child in self.children:
-                if child.status != Status.INVALID:
-                    child.stop(Status.INVALID)
+            if self._over or not self.resume:
+                for child in self.children:
+                    if child.status != Status.INVALID:
+                        child.stop(Status.INVALID)
+                if self._tick:  # records of an earlier run (fresh ones, from __init__, are kept)
+                    self._reset_records()
+                self._over = False
             self.current_child = None
-            self._reset_records()
             self.initialise()
-        queue = [c for c in self._active if c.status == Status.RUNNING and c.parent is self]
-        changed = len(queue) != len(self._active)
-        self._active = []
-        ticked: set[str] = set()
-        while True:
-            if queue:
-                child = queue.pop(0)
-            else:
-                child = self._choose(ticked)
-                if child is None:
-                    break
-                self._attempts[child.name] = self._attempts.get(child.name, 0) + 1
+            self.status = Status.RUNNING  # entered: an exception below leaves a run to resume
+            changed = True  # the records of a new (or resumed) run are published at the end of this tick
+        else:
+            changed = False
+        self._tick += 1
+        now = self.clock()
+        for child in list(self._active):  # a raising child leaves every other one running, as it was
+            if child.parent is not self or child.status != Status.RUNNING:  # removed or halted from outside
+                self._end(child, "interrupted", "halted from outside the selector", now)
                 changed = True
-            self.current_child = child
-            ticked.add(child.name)
-            yield from child.tick()
-            if child.status == Status.RUNNING:
-                self._active.append(child)
                 continue
+            self.current_child = child
+            yield from child.tick()
+            if child.status is not _RUNNING:
+                self._settle(child, now)
+                changed = True
+        attempts, started, active = self._attempts, self._started, self._active
+        while (child := self._choose(now)) is not None:
+            n = child.name
+            attempts[n] = attempts.get(n, 0) + 1
+            if n in self._held:
+                del self._held[n]
+                self._waits_changed = True
+            started[n] = (self._tick, now)
+            active.append(child)
             changed = True
-            if child.status == Status.SUCCESS:
-                self._done.append(child.name)
-                self._done_set.add(child.name)
-                ticked -= self._deferred.keys()  # the world changed: what failed in this tick may work now
-                self._deferred.clear()
-            else:
-                reason = failure_reason(child)
-                self._deferred[child.name] = reason
-                self._failures[child.name] = reason
+            self.current_child = child
+            yield from child.tick()
+            if child.status is not _RUNNING:
+                self._settle(child, now)
+        self._first_read = False
         if self._active:
             self.current_child = self._active[0]
-            self.status = Status.RUNNING
-            if changed:  # the message depends on the records only
+            if changed:
                 self.feedback_message = self._running_message()
         else:
-            self._finish()
-        if changed:
+            self._finish(now)
+        if changed or self.status != Status.RUNNING:
             self._publish()
         yield self
 
-    def _choose(self, ticked: set[str]) -> py_trees.behaviour.Behaviour | None:
-        """The next child to start in this tick, if one may start and fits the free hands."""
-        if len(self._active) >= self.max_concurrent:
-            return None
-        # while a child runs, a deferred one waits for it: its success may be what makes the retry work
-        compiled = self._constraints()
-        candidates = self._candidates(compiled, exclude=ticked, retry=not self._active)
-        children = (self.children[compiled.position[n]] for n in candidates)
-        if self.max_concurrent > 1:
-            free = self.hands - sum(hands_needed(c, self.hands) for c in self._active)
-            children = (c for c in children if hands_needed(c, self.hands) <= free)
-        return next(children, None)
+    def _end(self, child: py_trees.behaviour.Behaviour, status: str, reason: str, now: float) -> None:
+        """Close the running attempt of ``child`` in the history; deferred and interrupted ones spend nothing."""
+        self._active.remove(child)
+        n = child.name
+        start_tick, start_time = self._started.pop(n)
+        self._history.append(Attempt(n, start_tick, self._tick, status, reason, start_time, now))
+        if status != "success":
+            self._refree(n)
+            if status != "failure":  # a wait or an interruption spends nothing
+                self._attempts[n] -= 1
+                if not self._attempts[n]:
+                    del self._attempts[n]
 
-    def _finish(self) -> None:
+    def _settle(self, child: py_trees.behaviour.Behaviour, now: float) -> None:
+        """Record how a child's attempt ended: done, deferred (a wait) or failed (held back until a retry)."""
+        n = child.name
+        if child.status is _SUCCESS:  # the hot path, inlined: _end(child, "success", ...) and _mark_done(n)
+            self._active.remove(child)
+            start_tick, start_time = self._started.pop(n)
+            self._history.append(Attempt(n, start_tick, self._tick, "success", "", start_time, now))
+            self._done.append(n)
+            done = self._done_set
+            done.add(n)
+            waiting, free, rank = self._waiting, self._free, self._rank
+            for s in self._compiled.succ[n]:
+                waiting[s] -= 1
+                if not waiting[s] and s not in done:
+                    bisect.insort(free, rank[s])
+            if self._held:
+                self._world_changed()
+            return
+        reason = child.feedback_message or f"{n} failed without a message"
+        others = len(self._active) > 1 or any(m != n and self._may_start(m, 0.0, timed=False) for m in self._preferred())
+        wait = others and reason.startswith(self.wait_reasons) and self._deferrals.get(n, 0) < self.max_deferrals
+        self._end(child, "deferred" if wait else "failure", reason, now)
+        self._reasons[n] = reason
+        self._failed_at[n] = self._tick
+        self._waits_changed = True
+        if wait:
+            self._deferrals[n] = self._deferrals.get(n, 0) + 1
+            self._held[n] = None
+        else:
+            self._failures[n] = reason
+            self._held[n] = now + self.retry_delay if self.retry_delay is not None else _NEVER
+
+    def _finish(self, now: float) -> None:
         """Settle the status when no child runs and none can be started in this tick."""
-        compiled = self._compiled or self._constraints()
-        if all(n in self._done_set for n in compiled.names):
+        compiled = self._compiled
+        if len(self._done_set) == len(compiled.names) and all(n in self._done_set for n in compiled.names):
+            self.current_child = None
             self.feedback_message = f"all {_plural(len(self._done), 'subtask')} done: {', '.join(self._done)}"
             self.stop(Status.SUCCESS)
             return
-        retry = self._candidates(compiled, exclude=set())
-        if retry:  # children tried in this tick that may run again in the next
+        later = [n for n in self._preferred() if self._attempts.get(n, 0) < self.retries
+                 and self._held.get(n, 0.0) != _NEVER and (not self._irregular or compiled.before[n] <= self._done_set)]
+        if later:  # children tried in this tick, or failed, that run again in a later tick
             self.current_child = None
-            self.status = Status.RUNNING
-            self.feedback_message = "retrying next tick: " + ", ".join(
-                f"{n} ({self._deferred[n]})" if n in self._deferred else n for n in retry
-            )
+            self.feedback_message = "retrying " + ", ".join(self._retry(n, now) for n in later)
             return
-        self.feedback_message = self._deadlock_message(compiled)
+        self.feedback_message = self._deadlock_message()
         self.stop(Status.FAILURE)
 
-    def _running_message(self) -> str:
-        running = f"{' and '.join(c.name for c in self._active)} running"
-        if not self._deferred:
-            return running
-        return f"{running}; deferred: " + ", ".join(f"{n} ({r})" for n, r in self._deferred.items())
+    def _retry(self, n: str, now: float) -> str:
+        retry = self._held.get(n)
+        when = f"at {retry:g}" if retry is not None and retry > now else "next tick"
+        return f"{n} {when} ({self._reasons[n]})" if n in self._reasons else f"{n} {when}"
 
-    def _deadlock_message(self, compiled: _Compiled) -> str:
-        key = self._sort_key(compiled)
+    def _running_message(self) -> str:
+        parts = [f"{' and '.join(c.name for c in self._active)} running"]
+        deferred = [f"{n} ({self._reasons[n]})" for n, t in self._held.items() if t is None]
+        failed = [f"{n} ({self._reasons[n]})" for n, t in self._held.items() if t is not None]
+        if deferred:
+            parts.append("deferred: " + ", ".join(deferred))
+        if failed:
+            parts.append("failed: " + ", ".join(failed))
+        return "; ".join(parts)
+
+    def _deadlock_message(self) -> str:
+        compiled, key = self._compiled, self._sort_key()
         pending_set = {n for n in compiled.names if n not in self._done_set}
         pending = sorted(pending_set, key=lambda n: (len(compiled.before[n] & pending_set), key(n)))
         parts = []
+        waiting = {n for n in pending if (compiled.before[n] & pending_set)}
+        for n in pending:  # a pending child with no pending predecessor has failed for good
+            if n not in waiting:
+                k, d = self._attempts.get(n, 0), self._deferrals.get(n, 0)
+                after = f" after {_plural(d, 'deferral')}" if d else ""
+                parts.append(f"{n} failed {_plural(k, 'time')} ({self._reasons.get(n, 'no reason')}){after}")
         for n in pending:
-            if self._attempts.get(n, 0) >= self.retries:
-                parts.append(f"{n} failed {_plural(self._attempts[n], 'time')} ({self._failures.get(n, 'no reason')})")
-        for n in pending:
-            if self._attempts.get(n, 0) >= self.retries:
+            if n not in waiting:
                 continue
             waits = (compiled.before[n] & pending_set) - {n}
             nearest = [a for a in waits if not any(a in compiled.before[b] for b in waits if b != a)] or list(waits)
@@ -462,12 +883,23 @@ class AdmissibleSubtaskSelector(py_trees.composites.Selector):
         return "deadlock: " + "; ".join(parts)
 
     def stop(self, new_status: Status = Status.INVALID) -> None:
-        """Stop, halting the running child on INVALID; the records stay readable until the next run.
+        """Stop; on INVALID (preempted) halt the running children, recorded as interrupted.
+
+        With ``resume`` the records survive an INVALID stop and the next tick continues the run;
+        SUCCESS and FAILURE end the run (the records stay readable until the next one starts).
 
         Args:
             new_status: the status this selector transitions to.
         """
         if new_status == Status.INVALID and self._active:
-            self._active = []
+            now = self.clock()
+            for child in list(self._active):
+                self._end(child, "interrupted", "preempted", now)
             self._publish()
+        elif new_status in (Status.SUCCESS, Status.FAILURE):
+            self._over = True
         super().stop(new_status)
+
+
+AdmissibleSubtasks = AdmissibleSubtaskSelector
+"""The clearer name of the same composite: every subtask, each as soon as it is admissible."""

@@ -17,13 +17,16 @@ A unimanual subtask becomes a :class:`~bt_nodes.hands.Thread` (a memory Sequence
 the thread's actions); a subtask with more threads a :class:`~bt_nodes.synchronise.SubtaskParallel` of
 threads, each action bound by a fixed relation to another thread wrapped in a
 :class:`~bt_nodes.synchronise.RelationGate`. Every subtask subtree is named by the subtask's name, so
-the selector's records and messages read ``cereal_bars``, ``soy_milk``, ...
+the selector's records and messages read ``cereal_bars``, ``soy_milk``, ... Every behaviour of the tree
+has its own name (``acquire hand (soy_milk)``), and a subtask subtree that fails carries its failing
+skill's ``feedback_message`` (the selector's reason) on itself.
 """
 
 from __future__ import annotations
 
 import typing
 
+import networkx as nx
 import py_trees
 
 from bt_nodes.hands import DEFAULT_ARMS, HandSlot, Thread
@@ -127,6 +130,7 @@ def build_tree(
     retries: int = 3,
     arms: typing.Sequence[str] = DEFAULT_ARMS,
     max_concurrent: int = 1,
+    **options: typing.Any,
 ) -> AdmissibleSubtaskSelector:
     """The task as a tree: an :class:`AdmissibleSubtaskSelector` over one subtree per subtask.
 
@@ -143,14 +147,26 @@ def build_tree(
         retries: attempts per subtask.
         arms: the robot's arms, in order of preference.
         max_concurrent: subtasks that may run at once (2: two unimanual subtasks, one per arm).
+        options: passed on to :class:`AdmissibleSubtaskSelector` (``done_when``, ``resume``,
+            ``wait_reasons``, ``max_deferrals``, ``retry_delay``, ``clock``).
+
+    The children come in an admissible order (the most often demonstrated one where the precedence
+    allows it), so views list them as they may run; each declares the arms it needs (one per thread)
+    in the selector's ``arms_needed``.
 
     Raises:
         MissingSkillError: naming every action without a skill.
         ValueError: for a subtask with more threads than ``arms``.
     """
     check_skills(structure, skills)
-    children = [subtask_tree(s, skills, arms) for s in structure.subtasks]
+    subtasks = {s.id: s for s in structure.subtasks}
+    rank = {s.id: i for i, s in enumerate(structure.subtasks)}
+    graph = nx.DiGraph(structure.precedence)
+    graph.add_nodes_from(subtasks)
+    ids = nx.lexicographical_topological_sort(graph, key=rank.get) if nx.is_directed_acyclic_graph(graph) else subtasks
+    children = [subtask_tree(subtasks[i], skills, arms) for i in ids]
     return AdmissibleSubtaskSelector(
         name, structure if constraints is None else constraints, children, order=order, retries=retries,
-        max_concurrent=max_concurrent, hands=len(arms),
+        max_concurrent=max_concurrent, arms=len(arms), arms_needed={s.name: len(s.threads) for s in structure.subtasks},
+        **options,
     )

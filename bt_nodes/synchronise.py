@@ -167,6 +167,7 @@ class RelationGate(py_trees.decorators.Decorator):
             if self.decorated.status == Status.RUNNING:
                 return Status.RUNNING
             if self.decorated.status != Status.SUCCESS:
+                self.feedback_message = self.decorated.feedback_message  # the skill's reason, passed up
                 return Status.FAILURE
             sync.ended[a] = sync.passes
         why = self._blocked(at_start=False)
@@ -182,14 +183,13 @@ class SubtaskParallel(py_trees.composites.Parallel):
         threads: one behaviour per thread.
         synchroniser: the one its gates share; it is reset whenever the subtask starts again.
 
-    Attributes:
-        hands: the arms it needs, one per thread.
+    On FAILURE its feedback message is the failing thread's (so a selector reads the reason off the
+    subtask itself).
     """
 
     def __init__(self, name: str, threads: typing.Sequence[py_trees.behaviour.Behaviour], synchroniser: Synchroniser):
         super().__init__(name=name, policy=py_trees.common.ParallelPolicy.SuccessOnAll(synchronise=True), children=threads)
         self.synchroniser = synchroniser
-        self.hands = len(threads)
 
     def tick(self) -> typing.Iterator[py_trees.behaviour.Behaviour]:
         """Advance the subtask's clock, then tick the threads like a Parallel.
@@ -201,3 +201,8 @@ class SubtaskParallel(py_trees.composites.Parallel):
             self.synchroniser.reset()
         self.synchroniser.passes += 1
         yield from super().tick()
+
+    def terminate(self, new_status: Status) -> None:
+        """On FAILURE, say why: the failing thread's message."""
+        if new_status == Status.FAILURE and self.current_child is not None:
+            self.feedback_message = self.current_child.feedback_message

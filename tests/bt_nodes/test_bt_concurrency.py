@@ -31,7 +31,8 @@ def test_the_paper_cleanup_with_two_arms_keeps_the_constraints_and_waits_to_retr
     root = build_tree(cleanup_structure(), world.skills(), max_concurrent=2)
     tick_until_done(root, world=world)
     assert root.status == Status.SUCCESS and root.done == ("soy_milk", "cereal_bars", "rusk")
-    assert root.attempts["cereal_bars"] == 2  # not retried while the soy milk was still being cleared
+    assert root.attempts["cereal_bars"] == 1  # deferred once (no attempt spent), retried when the milk was cleared
+    assert root.deferrals == {"cereal_bars": 1}
 
 
 def test_a_bimanual_subtask_waits_for_both_arms():
@@ -51,16 +52,13 @@ def test_a_bimanual_subtask_waits_for_both_arms():
 @given(data=st.data(), graph=dags())
 def test_concurrent_runs_respect_constraints_and_arms(data, graph):
     log = []
-    kids = []
-    for n in graph:
-        leaf = Leaf(n, log, ticks=data.draw(st.integers(1, 3)), fails=data.draw(st.integers(0, 2)))
-        leaf.hands = data.draw(st.sampled_from([1, 1, 2]))
-        kids.append(leaf)
-    sel = AdmissibleSubtaskSelector("task", graph, kids, max_concurrent=2, hands=2)
+    kids = [Leaf(n, log, ticks=data.draw(st.integers(1, 3)), fails=data.draw(st.integers(0, 2))) for n in graph]
+    arms = {n: data.draw(st.sampled_from([1, 1, 2])) for n in graph}
+    sel = AdmissibleSubtaskSelector("task", graph, kids, max_concurrent=2, arms=2, arms_needed=arms, retry_delay=0)
     for _ in range(200):
         sel.tick_once()
         running = [k for k in kids if k.status == Status.RUNNING]
-        assert len(running) <= 2 and sum(k.hands for k in running) <= 2
+        assert len(running) <= 2 and sum(arms[k.name] for k in running) <= 2
         assert {k.name for k in running} == set(sel.running)
         for k in running:  # nothing runs before its predecessors are done
             assert nx.ancestors(graph, k.name) <= set(sel.done)
@@ -71,9 +69,15 @@ def test_concurrent_runs_respect_constraints_and_arms(data, graph):
 
 
 def test_a_child_declaring_more_arms_than_the_robot_has_is_an_error_at_construction():
-    big = Leaf("big", [])
-    big.hands = 3
     with pytest.raises(ValueError, match=r"children need more than the robot's 2 arms: big \(3\)"):
-        AdmissibleSubtaskSelector("task", nx.DiGraph(), [Leaf("a", []), big], max_concurrent=2, hands=2)
-    with pytest.raises(ValueError, match="hands must be an integer >= 1"):
-        AdmissibleSubtaskSelector("task", nx.DiGraph(), [Leaf("a", [])], max_concurrent=2, hands=0)
+        AdmissibleSubtaskSelector("task", nx.DiGraph(), [Leaf("a", []), Leaf("big", [])], max_concurrent=2, arms=2, arms_needed={"big": 3})
+    with pytest.raises(ValueError, match="arms must be an integer >= 1"):
+        AdmissibleSubtaskSelector("task", nx.DiGraph(), [Leaf("a", [])], max_concurrent=2, arms=0)
+    with pytest.raises(ValueError, match=r"arms_needed names bgi, which match no child \(children: a, big\)"):
+        AdmissibleSubtaskSelector("task", nx.DiGraph(), [Leaf("a", []), Leaf("big", [])], arms_needed={"bgi": 1})
+
+
+def test_build_tree_declares_the_arms_of_each_subtask():
+    structure = TaskStructure(subtasks=(lift_drop("S2", "a"), bimanual(Relation.EQUALS)))
+    root = build_tree(structure, World().skills(), max_concurrent=2)
+    assert root.arms_needed == {"a": 1, "milk": 2} and root.arms == 2

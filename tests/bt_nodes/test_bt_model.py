@@ -32,10 +32,10 @@ def test_a_demonstration_added_mid_run_unblocks_the_next_choice():
     demonstration (soy milk first) arrives while the robot retries, and the next choice is the soy milk."""
     model = synthetic_model()
     world = cleanup_world()
-    root = build_tree(infer(model), world.skills(), name="clean up", constraints=lambda: infer(model))
+    root = build_tree(infer(model), world.skills(), name="clean up", constraints=lambda: infer(model), clock=lambda: world.tick)
     world.tick = 1
-    root.tick_once()
-    assert root.feedback_message == "retrying next tick: cereal_bars (not visible)"
+    root.tick_once()  # nothing else could progress: the wait counts as a failure, retried a tick later
+    assert root.feedback_message == "retrying cereal_bars at 2 (not visible)"
     model.add(demo("human", ("soy_milk", "rusk", "cereal_bars"), weight=9.0))
     tick_until_done(root, world=world)
     assert root.status == Status.SUCCESS

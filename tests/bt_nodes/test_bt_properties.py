@@ -26,8 +26,8 @@ def run(sel, limit):
 def test_transient_failures_never_violate_a_constraint_and_the_run_completes(data, graph):
     log = []
     spec = {n: (data.draw(st.integers(1, 3)), data.draw(st.integers(0, RETRIES - 1))) for n in graph}
-    kids = [Leaf(n, log, ticks=t, fails=f) for n, (t, f) in spec.items()]
-    sel = AdmissibleSubtaskSelector("task", graph, kids, retries=RETRIES)
+    kids = [Leaf(n, log, ticks=t, fails=f, reason="slipped") for n, (t, f) in spec.items()]
+    sel = AdmissibleSubtaskSelector("task", graph, kids, retries=RETRIES, retry_delay=0)
     ticks = run(sel, limit=sum(t * (f + 1) for t, f in spec.values()) + 1)
     assert sel.status == Status.SUCCESS
     order = [n for e, n in log if e == "success"]
@@ -43,12 +43,12 @@ def test_a_permanent_failure_deadlocks_after_everything_independent_is_done(data
     log = []
     broken = data.draw(st.sampled_from(sorted(graph)))
     spec = {n: (data.draw(st.integers(1, 3)), None if n == broken else data.draw(st.integers(0, RETRIES - 1))) for n in graph}
-    kids = [Leaf(n, log, ticks=t, fails=f) for n, (t, f) in spec.items()]
-    sel = AdmissibleSubtaskSelector("task", graph, kids, retries=RETRIES)
+    kids = [Leaf(n, log, ticks=t, fails=f, reason="slipped") for n, (t, f) in spec.items()]
+    sel = AdmissibleSubtaskSelector("task", graph, kids, retries=RETRIES, retry_delay=0)
     bound = sum(t * RETRIES for t, _ in spec.values()) + 1
     run(sel, limit=bound)
     assert sel.status == Status.FAILURE
-    assert sel.feedback_message.startswith(f"deadlock: {broken} failed {RETRIES} times (not visible)")
+    assert sel.feedback_message.startswith(f"deadlock: {broken} failed {RETRIES} times (slipped)")
     blocked = nx.descendants(graph, broken) | {broken}
     assert set(sel.done) == set(graph) - blocked
     assert_respects(graph, sel.done)

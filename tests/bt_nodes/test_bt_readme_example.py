@@ -33,5 +33,7 @@ def test_instant_children_retry_the_deferred_one_after_a_success_in_the_same_tic
     tree.tick()
     assert root.status == Status.SUCCESS  # all in one tick: every child finishes at once
     assert selector.done == ("soy_milk", "cereal_bars", "rusk")
-    assert selector.attempts == {"cereal_bars": 2, "soy_milk": 1, "rusk": 1}
-    assert selector.failures == {"cereal_bars": "not visible"}
+    assert selector.attempts == {"cereal_bars": 1, "soy_milk": 1, "rusk": 1}  # the wait spent none
+    assert [(a.child, a.status) for a in selector.history] == [
+        ("cereal_bars", "deferred"), ("soy_milk", "success"), ("cereal_bars", "success"), ("rusk", "success")]
+    assert selector.failures == {} and selector.deferrals == {"cereal_bars": 1}

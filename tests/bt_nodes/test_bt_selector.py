@@ -43,16 +43,16 @@ def test_failure_defers_and_tries_the_next_admissible_child_in_the_same_tick():
     assert successes(log) == ["soy_milk", "cereal_bars"] and sel.deferred == {} and sel.running == ("rusk",)
     tick_until_done(sel)
     assert successes(log) == ["soy_milk", "cereal_bars", "rusk"]
-    assert sel.attempts == {"cereal_bars": 2, "soy_milk": 1, "rusk": 1}
-    assert sel.failures == {"cereal_bars": "not visible"}
+    assert sel.attempts == {"cereal_bars": 1, "soy_milk": 1, "rusk": 1}  # a wait spends no attempt
+    assert sel.failures == {} and sel.deferrals == {"cereal_bars": 1}
 
 
 def test_deferred_child_is_retried_directly_when_nothing_else_is_admissible():
     log = []
-    sel = AdmissibleSubtaskSelector("task", chain("a", "b"), leaves(log, a=(1, 2), b=(1, 0)))
-    sel.tick_once()
+    sel = AdmissibleSubtaskSelector("task", chain("a", "b"), leaves(log, a=(1, 2), b=(1, 0)), retry_delay=0)
+    sel.tick_once()  # nothing else can progress: the wait counts as a failure
     assert sel.status == Status.RUNNING and sel.current_child is None
-    assert sel.feedback_message == "retrying next tick: a (not visible)"
+    assert sel.feedback_message == "retrying a next tick (not visible)"
     n = tick_until_done(sel)
     assert successes(log) == ["a", "b"] and sel.attempts["a"] == 3 and n == 2  # one retry per tick
 
@@ -60,7 +60,7 @@ def test_deferred_child_is_retried_directly_when_nothing_else_is_admissible():
 def test_deadlock_message_names_the_exhausted_child_and_who_waits():
     log = []
     strict = chain("cereal_bars", "soy_milk", "rusk")
-    sel = AdmissibleSubtaskSelector("task", strict, leaves(log, cereal_bars=(1, None), soy_milk=(1, 0), rusk=(1, 0)))
+    sel = AdmissibleSubtaskSelector("task", strict, leaves(log, cereal_bars=(1, None), soy_milk=(1, 0), rusk=(1, 0)), retry_delay=0)
     tick_until_done(sel)
     assert sel.status == Status.FAILURE
     assert sel.feedback_message == "deadlock: cereal_bars failed 3 times (not visible); soy_milk waits for cereal_bars; rusk waits for soy_milk"
@@ -69,10 +69,10 @@ def test_deadlock_message_names_the_exhausted_child_and_who_waits():
 
 def test_deadlock_comes_after_everything_independent_is_done():
     log = []
-    sel = AdmissibleSubtaskSelector("task", cleanup_structure(), leaves(log, cereal_bars=(1, None), soy_milk=(1, 0), rusk=(1, 0)), retries=2)
+    sel = AdmissibleSubtaskSelector("task", cleanup_structure(), leaves(log, cereal_bars=(1, None), soy_milk=(1, 0), rusk=(1, 0)), retries=2, retry_delay=0)
     tick_until_done(sel)
     assert successes(log) == ["soy_milk", "rusk"]
-    assert sel.feedback_message == "deadlock: cereal_bars failed 2 times (not visible)"
+    assert sel.feedback_message == "deadlock: cereal_bars failed 2 times (not visible) after 2 deferrals"
 
 
 def test_a_cycle_in_the_constraints_is_a_deadlock_that_says_so():
@@ -135,15 +135,18 @@ def test_records_on_the_blackboard():
     log = []
     sel = AdmissibleSubtaskSelector("my task", cleanup_structure(), leaves(log, cereal_bars=(1, 1), soy_milk=(2, 0), rusk=(1, 0)))
     assert sel.namespace == "/admissible/my_task"
-    sel.tick_once()
     bb = py_trees.blackboard.Blackboard
+    assert not bb.exists("/admissible/my_task/done")  # published by the lifecycle, not by __init__
+    sel.tick_once()
     assert bb.get("/admissible/my_task/running") == ["soy_milk"]
     assert bb.get("/admissible/my_task/deferred") == {"cereal_bars": "not visible"}
-    assert bb.get("/admissible/my_task/attempts") == {"cereal_bars": 1, "soy_milk": 1}
+    assert bb.get("/admissible/my_task/deferrals") == {"cereal_bars": 1}
+    assert bb.get("/admissible/my_task/attempts") == {"soy_milk": 1}
     tick_until_done(sel)
     assert bb.get("/admissible/my_task/done") == ["soy_milk", "cereal_bars", "rusk"]
-    assert bb.get("/admissible/my_task/failures") == {"cereal_bars": "not visible"}
+    assert bb.get("/admissible/my_task/failures") == {}
     assert bb.get("/admissible/my_task/running") == []
+    assert bb.get("/admissible/my_task/history") == sel.history and len(sel.history) == 4
 
 
 def test_halting_stops_the_running_child_and_a_new_run_starts_fresh():
@@ -208,12 +211,27 @@ def test_duplicate_child_names_and_wrong_constraint_types_are_errors():
         AdmissibleSubtaskSelector("task", {"a": "b"}, [Leaf("a", [])])
 
 
-def test_callable_constraints_tolerate_subtasks_without_a_child_but_keep_precedence_through_them():
+def test_a_callable_naming_no_child_on_the_first_read_is_an_error():
+    """A typo (child ``soymilk``, subtask ``soy_milk``) would silently drop a constraint: refused."""
+    g = chain("soy_milk", "rusk")
+    sel = AdmissibleSubtaskSelector("task", lambda: g, leaves([], soymilk=(1, 0), rusk=(1, 0)))
+    with pytest.raises(ValueError, match=r"task: the constraints name soy_milk, which match no child \(children: soymilk, rusk\)"):
+        sel.tick_once()
+
+
+def test_a_subtask_new_to_the_model_mid_run_warns_once_and_keeps_precedence_through_it(caplog):
     log = []
-    g = chain("b", "x", "a")  # x is new in the model and has no child yet
-    sel = AdmissibleSubtaskSelector("task", lambda: g, leaves(log, a=(1, 0), b=(1, 0)))
-    tick_until_done(sel)
-    assert successes(log) == ["b", "a"]
+    g = {"now": chain("c", "b")}
+    g["now"].add_node("a")
+    sel = AdmissibleSubtaskSelector("task", lambda: g["now"], leaves(log, a=(1, 0), b=(1, 0), c=(2, 0)), order=["c", "a", "b"])
+    sel.tick_once()
+    assert sel.running == ("c",)
+    g["now"] = chain("c", "b", "x", "a")  # x is new in the model and has no child yet
+    with caplog.at_level("WARNING", logger="bt_nodes.selector"):
+        tick_until_done(sel)
+    assert successes(log) == ["c", "b", "a"]  # a is preferred to b, but waits for it through x
+    warnings = [r.getMessage() for r in caplog.records]
+    assert warnings == ["task: the constraints name x, which match no child (children: a, b, c); precedence through them still holds"]
 
 
 def test_admissible_lists_the_children_that_could_start_now():

@@ -27,16 +27,19 @@ def test_paper_cleanup_cereal_bars_not_visible_then_soy_milk_cereal_bars_rusk():
     assert root.done == ("soy_milk", "cereal_bars", "rusk")
     assert world.in_box == ["soy_milk", "cereal_bars", "rusk"]
     assert world.of("end") == [f"{v} {o}" for o in ("soy_milk", "cereal_bars", "rusk") for v in ("lift", "drop")]
-    assert root.attempts == {"cereal_bars": 2, "soy_milk": 1, "rusk": 1}
+    assert root.attempts == {"cereal_bars": 1, "soy_milk": 1, "rusk": 1}  # not visible: a wait, no attempt spent
+    assert [(a.child, a.status, a.reason) for a in root.history][:2] == [
+        ("cereal_bars", "deferred", "not visible"), ("soy_milk", "success", "")]
 
 
 def test_paper_cleanup_with_the_strict_model_deadlocks_with_a_reason():
     """Before the human demonstration: cereal bars before soy milk before rusk, so no way round."""
     strict = TaskStructure(subtasks=cleanup_structure().subtasks, precedence=(("S1", "S2"), ("S2", "S3")))
     world = cleanup_world()
-    root = build_tree(strict, world.skills())
+    root = build_tree(strict, world.skills(), clock=lambda: world.tick)
     tick_until_done(root, world=world)
-    assert root.status == Status.FAILURE
+    assert root.status == Status.FAILURE  # nothing else can progress: each wait counts, a tick apart
+    assert [(a.status, a.end_tick) for a in root.history] == [("failure", 1), ("failure", 2), ("failure", 3)]
     assert root.feedback_message == (
         "deadlock: cereal_bars failed 3 times (not visible); soy_milk waits for cereal_bars; rusk waits for soy_milk"
     )
@@ -49,7 +52,7 @@ def test_subtrees_are_named_by_subtask_and_unimanual_ones_are_sequences():
     assert [c.name for c in root.children] == ["cereal_bars", "soy_milk", "rusk"]
     first = root.children[0]
     assert isinstance(first, py_trees.composites.Sequence) and isinstance(first, Thread)
-    assert [c.name for c in first.children] == ["acquire hand", "lift cereal_bars", "drop cereal_bars"]
+    assert [c.name for c in first.children] == ["acquire hand (cereal_bars)", "lift cereal_bars", "drop cereal_bars"]
 
 
 def test_a_missing_skill_is_an_error_at_build_time_naming_every_action():
