@@ -12,9 +12,11 @@ Each line is one record in py_trees_js' snapshot shape, plus the tick number::
 
 Ids are the behaviours' uuids as strings; ``message`` (also ``data.Feedback``, where py_trees_js shows
 it) is the feedback message; ``visited_path`` lists the behaviours ticked in that tick; ``Kind`` is one
-of selector, sequence, parallel, decorator, behaviour. An :class:`~bt_nodes.AdmissibleSubtaskSelector`
-adds ``data.Subtasks``: its records (done, deferred, attempts, failures, running), ``retries`` and
-``precedence``, the precedence between its children as ``[before, after]`` name pairs.
+of admissible, selector, sequence, parallel, decorator, behaviour. An
+:class:`~bt_nodes.AdmissibleSubtaskSelector` (Kind ``admissible``) adds ``data.Subtasks``: its records
+(done, skipped, deferred, deferrals, attempts, failures, retry_at, running), ``retries``,
+``max_deferrals`` and ``precedence``, the precedence between its children as ``[before, after]`` name
+pairs. Logs written before the composite had its own kind say ``selector``; they replay as before.
 
 Usage with a py_trees tree::
 
@@ -41,17 +43,18 @@ from bt_nodes.selector import AdmissibleSubtaskSelector
 from ttm.errors import InputError
 
 COLOURS = {
+    "admissible": "#DDA0DD",
     "selector": "#00FFFF",
     "sequence": "#FFA500",
     "parallel": "#FFFF00",
     "decorator": "#DDDDDD",
     "behaviour": "#555555",
 }
-"""py_trees_js' node colours, by kind."""
+"""py_trees_js' node colours, by kind (plum for the admissible-subtask composite, which py_trees_js does not know)."""
 
 
 def kind(behaviour: py_trees.behaviour.Behaviour) -> str:
-    """selector, sequence, parallel, decorator or behaviour: what py_trees' displays draw it as."""
+    """admissible, selector, sequence, parallel, decorator or behaviour: what the views draw it as."""
     return _kind_of(type(behaviour))
 
 
@@ -60,6 +63,7 @@ def _kind_of(cls: type) -> str:
     """:func:`kind` per class: py_trees' behaviours are ABCs, whose isinstance checks a tick log would pay
     for every node of every tick."""
     for base, name in (
+        (AdmissibleSubtaskSelector, "admissible"),
         (py_trees.composites.Selector, "selector"),
         (py_trees.composites.Sequence, "sequence"),
         (py_trees.composites.Parallel, "parallel"),
@@ -83,14 +87,18 @@ def _node(b: py_trees.behaviour.Behaviour, ids: dict[int, str]) -> dict[str, typ
     if k == "parallel":
         data["Policy"] = type(b.policy).__name__
         data["Synchronise"] = bool(b.policy.synchronise)
-    if k == "selector" and isinstance(b, AdmissibleSubtaskSelector):
+    if k == "admissible":
         data["Subtasks"] = {
             "done": list(b.done),
+            "skipped": list(b.skipped),
             "deferred": b.deferred,
+            "deferrals": b.deferrals,
             "attempts": b.attempts,
             "failures": b.failures,
+            "retry_at": b.retry_at,
             "running": b.running,
             "retries": b.retries,
+            "max_deferrals": b.max_deferrals,
             "precedence": [list(e) for e in b.precedence()],
         }
     node: dict[str, typing.Any] = {
@@ -196,6 +204,7 @@ class TickLogVisitor(py_trees.visitors.VisitorBase):
 
 
 _SUBTASK_RECORDS = (("done", list), ("deferred", dict), ("attempts", dict), ("failures", dict), ("retries", int), ("precedence", list))
+_NEWER_RECORDS = (("skipped", list), ("deferrals", dict), ("retry_at", dict), ("max_deferrals", int))  # optional: older logs lack them
 
 
 def _check_node(i: str, node: typing.Any, behaviours: dict[str, typing.Any], where: str) -> None:
@@ -219,6 +228,9 @@ def _check_node(i: str, node: typing.Any, behaviours: dict[str, typing.Any], whe
     if state is not None:
         if not isinstance(state, dict) or not all(isinstance(state.get(k), t) for k, t in _SUBTASK_RECORDS):
             raise InputError(f"{what}: 'data.Subtasks' needs {', '.join(k for k, _ in _SUBTASK_RECORDS)}")
+        for k, t in _NEWER_RECORDS:
+            if k in state and not isinstance(state[k], t):
+                raise InputError(f"{what}: 'data.Subtasks.{k}' must be a {t.__name__}")
         if not all(isinstance(e, list) and len(e) == 2 for e in state["precedence"]):
             raise InputError(f"{what}: 'data.Subtasks.precedence' must be [before, after] pairs")
 

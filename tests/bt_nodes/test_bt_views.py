@@ -41,7 +41,7 @@ def test_the_log_has_one_py_trees_js_record_per_tick_with_every_node(log_path):
         assert node["id"] == i and {"name", "status", "message", "colour", "data"} <= set(node)
         assert node["data"]["Feedback"] == node["message"]
     root = nodes[first["root"]]
-    assert root["name"] == "clean up" and root["data"]["Kind"] == "selector"
+    assert root["name"] == "clean up" and root["data"]["Kind"] == "admissible"
     assert root["data"]["Subtasks"]["deferred"] == {"cereal_bars": "not visible"}
     assert root["data"]["Subtasks"]["precedence"] == [["soy_milk", "rusk"]]
     visited = {nodes[i]["name"] for i in first["visited_path"]}
@@ -56,8 +56,8 @@ def test_text_of_a_live_tree_marks_done_deferred_and_waiting_children():
     root = build_tree(cleanup_structure(), world.skills(), name="clean up")
     root.tick_once()
     lines = display.text(root).splitlines()
-    assert lines[0].startswith("{o} clean up [") and lines[0].endswith("-- soy_milk running; deferred: cereal_bars (not visible)")
-    assert any(line.strip().startswith("{-} cereal_bars {deferred: not visible; attempt 1/3}") for line in lines)
+    assert lines[0].startswith("{&} clean up [") and lines[0].endswith("-- soy_milk running; deferred: cereal_bars (not visible)")
+    assert any(line.strip().startswith("{-} cereal_bars {deferred: not visible (1/10)}") for line in lines)
     assert any(line.strip().startswith("{-} rusk {waits for soy_milk}") for line in lines)
     assert any("lift cereal_bars" in line and line.endswith("-- not visible") for line in lines)
 
@@ -69,7 +69,8 @@ def test_dot_draws_the_precedence_between_the_selector_children(log_path):
     assert source.startswith('digraph "clean up" {')
     assert f'"{ids["soy_milk"]}" -> "{ids["rusk"]}" [style=dashed' in source
     assert f'"{ids["clean up"]}" -> "{ids["cereal_bars"]}";' in source
-    assert "{deferred: not visible; attempt 1/3}" in source
+    assert "{deferred: not visible (1/10)}" in source
+    assert f'"{ids["clean up"]}" [label="{{&}} clean up' in source and "shape=hexagon" in source
 
 
 def test_cli_show_replays_a_tick(log_path, capsys):
@@ -151,8 +152,61 @@ def test_a_record_with_a_dangling_child_is_rejected(tmp_path):
         read_tick_log(path)
 
 
-def test_py_trees_own_displays_draw_the_selector_as_a_memory_selector():
-    root = build_tree(cleanup_structure(), cleanup_world().skills(), name="clean up")
-    assert py_trees.display.ascii_tree(root).splitlines()[0] == "{o} clean up"
-    node = py_trees.display.dot_tree(root).get_node("clean up")[0]
-    assert node.get("shape") == "octagon"
+def _mission():
+    """The clean-up selector inside a user's mission Sequence, one tick in (soy milk running)."""
+    world = cleanup_world()
+    selector = build_tree(cleanup_structure(), world.skills(), name="clean up")
+    mission = py_trees.composites.Sequence("mission", memory=True, children=[selector])
+    world.tick = 1
+    mission.tick_once()
+    return mission, selector
+
+
+def test_py_trees_own_views_do_not_draw_the_composite_as_a_selector():
+    """py_trees picks symbols by isinstance among its own composites: ours is none of them, so it is never {o}."""
+    mission, _ = _mission()
+    for view in (py_trees.display.unicode_tree, py_trees.display.ascii_tree, py_trees.display.xhtml_tree):
+        out = view(mission)
+        assert "{o}" not in out and "[o]" not in out and "clean up" in out
+    node = py_trees.display.dot_tree(mission).get_node("clean up")[0]
+    assert node.get("shape") != "octagon" and node.get("fillcolor") != "cyan"
+
+
+@pytest.mark.parametrize("view, symbol", [
+    (display.unicode_tree, "{&}"), (display.ascii_tree, "{&}"), (display.xhtml_tree, "<text>{&amp;}</text>"),
+])
+def test_the_view_hook_draws_the_composite_with_its_own_symbol_in_py_trees_text(view, symbol):
+    mission, selector = _mission()
+    out = view(mission, show_status=True)
+    lines = [line for line in out.splitlines() if "clean up" in line]
+    assert len(lines) == 1 and symbol + " clean up" in lines[0]
+    assert out.count(symbol) == 1  # only the composite; every other line as py_trees draws it
+    plain = getattr(py_trees.display, view.__name__)(mission, show_status=True)
+    leaf = {"unicode_tree": "-->", "ascii_tree": "-->", "xhtml_tree": "<text>--></text>"}[view.__name__]
+    assert out.replace(symbol, leaf, 1) == plain
+    # children in an admissible order, as build_tree gives them
+    names = [c.name for c in selector.children]
+    assert names == ["cereal_bars", "soy_milk", "rusk"] and names.index("soy_milk") < names.index("rusk")
+
+
+def test_the_view_hook_with_only_visited_nodes_marks_the_right_line():
+    mission, selector = _mission()
+    visited = {b.id: b.status for b in (mission, selector, selector.children[1])}
+    out = display.unicode_tree(mission, show_only_visited=True, visited=visited)
+    assert [line.split()[0] for line in out.splitlines()[:3]] == ["{-}", "{&}", "{-}"]
+    assert "..." in out
+
+
+def test_the_view_hook_draws_dot_with_a_hexagon_and_the_precedence(tmp_path):
+    mission, _ = _mission()
+    graph = display.dot_tree(mission)
+    node = graph.get_node("clean up")[0]
+    assert node.get("shape") == "hexagon" and node.get("fillcolor") == "plum"
+    assert node.get("label").strip('"') == "{&} clean up"
+    dashed = [(e.get_source(), e.get_destination()) for e in graph.get_edges() if e.get("style") == "dashed"]
+    assert dashed == [("soy_milk", "rusk")]
+    if shutil.which("dot") is None:
+        pytest.skip("Graphviz 'dot' is not installed")
+    files = display.render_dot_tree(mission, target_directory=str(tmp_path))
+    assert set(files) == {"dot", "png", "svg"}
+    assert "hexagon" in (tmp_path / "mission.dot").read_text() and b"<svg" in (tmp_path / "mission.svg").read_bytes()[:400]
