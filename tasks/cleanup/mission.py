@@ -17,7 +17,8 @@ import typing
 import py_trees
 from py_trees.common import Status
 
-from bt_nodes import build_tree
+from bt_nodes import AdmissibleSubtaskSelector, build_tree
+from bt_nodes import Attempt as SelectorAttempt
 from bt_nodes.ticklog import TickLogVisitor
 from robot_sim.robot import Robot
 from robot_sim.scene import Scene
@@ -38,7 +39,11 @@ JITTER = 0.01
 
 @dataclasses.dataclass(frozen=True)
 class Attempt:
-    """One attempt at a subtask: which, on what object, with which arm, how it ended and when (simulated s)."""
+    """One attempt at a subtask: which, on what object, with which arm, how it ended and when (simulated s).
+
+    ``status`` is ``success`` or ``failure`` (the subtask was not achieved); the selector's own word for
+    it (``deferred`` for a wait, ``interrupted``) is in :attr:`MissionResult.history`.
+    """
 
     subtask: str
     object: str
@@ -56,7 +61,8 @@ class MissionResult:
         success: the tree succeeded and every object the task drops lies in the box (objects of the scene
             that the task does not handle may stay on the table).
         message: the selector's last word (``"all 3 subtasks done: ..."`` or ``"deadlock: ..."``).
-        attempts: subtask attempts in the order they ended (``sim_time`` from the start of the mission).
+        attempts: subtask attempts in the order they ended (``sim_time`` from the start of the mission), from
+            the selector's typed history.
         completed: the objects of the subtasks done, in order.
         objects_in_box: objects inside the box at the end, judged by their simulated positions.
         constraint_violations: the model's constraints the order of ``completed`` broke (``"soy_milk before rusk"``
@@ -66,6 +72,9 @@ class MissionResult:
         ticks: behaviour-tree ticks.
         structure: the inferred task structure the tree was built from.
         events: every skill that ended (lift/drop), in order.
+        history: the selector's typed attempt records (:class:`bt_nodes.Attempt`; times in simulated s),
+            which ``attempts`` is built from: status ``success``, ``failure`` (an attempt spent),
+            ``deferred`` (waiting for the world: ``not visible``, ``blocked``) or ``interrupted``.
     """
 
     success: bool
@@ -80,6 +89,7 @@ class MissionResult:
     ticks: int
     structure: TaskStructure
     events: tuple[SkillEvent, ...]
+    history: tuple[SelectorAttempt, ...] = ()
 
     def to_dict(self) -> dict[str, typing.Any]:
         """The ``--json`` document."""
@@ -92,6 +102,7 @@ class MissionResult:
             "constraint_violations": list(self.constraint_violations),
             "sim_time_s": round(self.sim_time_s, 3),
             "wall_time_s": round(self.wall_time_s, 3),
+            "history": [dataclasses.asdict(a) for a in self.history],
         }
 
 
@@ -118,29 +129,20 @@ def _object_of(subtask: Subtask) -> str:
     return min(objects, key=lambda o: (-objects[o], o)) if objects else subtask.name
 
 
-class _AttemptTracker:
-    """Turns the selector's records (attempts, done, failures, running) into attempt records, tick by tick."""
+def attempts(selector: AdmissibleSubtaskSelector, structure: TaskStructure, events: typing.Sequence[SkillEvent], start: float) -> list[Attempt]:
+    """The mission's attempt records from the selector's history (its clock is the simulated time).
 
-    def __init__(self, structure: TaskStructure, start: float):
-        self.start = start
-        self.actions = {s.name: frozenset(s.actions) for s in structure.subtasks}
-        self.objects = {s.name: _object_of(s) for s in structure.subtasks}
-        self.closed: dict[str, int] = {}
-        self.attempts: list[Attempt] = []
-
-    def update(self, selector, robot: Robot, events: list[SkillEvent]) -> None:
-        running = selector.running  # a property that builds a tuple: once per tick, not once per subtask
-        for name, started in selector.attempts.items():
-            finished = started - (1 if name in running else 0)
-            while self.closed.get(name, 0) < finished:
-                self.closed[name] = self.closed.get(name, 0) + 1
-                success = name in selector.done and self.closed[name] == finished
-                last = next((e for e in reversed(events) if e.action in self.actions[name]), None)
-                self.attempts.append(
-                    Attempt(name, self.objects[name], last.hand if last else None, "success" if success else "failure",
-                            "" if success else selector.failures.get(name, ""),
-                            round((last.sim_time if last else robot.time) - self.start, 3))
-                )
+    The arm of an attempt is the arm of the last skill of that subtask that ended during it.
+    """
+    actions = {s.name: frozenset(s.actions) for s in structure.subtasks}
+    objects = {s.name: _object_of(s) for s in structure.subtasks}
+    out = []
+    for a in selector.history:
+        during = [e for e in events if e.action in actions[a.child] and a.start_time <= e.sim_time <= a.end_time]
+        out.append(Attempt(a.child, objects[a.child], during[-1].hand if during else None,
+                           "success" if a.status == "success" else "failure", a.reason,
+                           round(a.end_time - start, 3)))
+    return out
 
 
 def violations(structure: TaskStructure, done: typing.Sequence[str]) -> list[str]:
@@ -186,13 +188,16 @@ def run_mission(
     structure = learn(demonstrations)
     robot = robot or Robot(World(scene))
     events: list[SkillEvent] = []
-    root = build_tree(structure, skill_library(robot, events), name="clean up")
+    boxed = dropped(structure) & set(robot.world.scene.names)
+    postconditions = {  # a subtask whose object lies in the box is done, whoever put it there
+        s.name: (lambda o=_object_of(s): robot.world.in_box(o)) for s in structure.subtasks if _object_of(s) in boxed
+    }
+    root = build_tree(structure, skill_library(robot, events), name="clean up", done_when=postconditions, clock=lambda: robot.time)
     tree = py_trees.trees.BehaviourTree(root)
     log = TickLogVisitor(tree_log) if tree_log else None
     if log:
         tree.add_visitor(log)
     start, signature, ticks = robot.time, None, 0
-    tracker = _AttemptTracker(structure, start)
     loop = time.perf_counter()
     try:
         while True:
@@ -200,7 +205,6 @@ def run_mission(
             ticks += 1
             if root.status == Status.RUNNING:
                 robot.tick()  # ... and the robot moves for one control tick
-            tracker.update(root, robot, events)
             if on_tick:
                 on_tick(robot)
             if on_tree_change and (now := _signature(root)) != signature:
@@ -227,7 +231,7 @@ def run_mission(
     return MissionResult(
         success=root.status == Status.SUCCESS and dropped(structure) <= set(in_box),
         message=message,
-        attempts=tuple(tracker.attempts),
+        attempts=tuple(attempts(root, structure, events, start)),
         completed=tuple(done),
         objects_in_box=tuple(in_box),
         constraint_violations=tuple(violations(structure, done)),
@@ -237,4 +241,6 @@ def run_mission(
         ticks=ticks,
         structure=structure,
         events=tuple(events),
+        history=tuple(dataclasses.replace(a, start_time=round(a.start_time - start, 3), end_time=round(a.end_time - start, 3))
+                      for a in root.history),
     )
