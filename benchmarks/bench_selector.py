@@ -4,8 +4,12 @@ Each child runs ``k`` ticks. The plain Selector's children fail after ``k`` tick
 through all of them, one after the other); the admissible selector's children succeed after ``k`` ticks
 under a random sparse precedence DAG (each subtask waits for up to two earlier ones). Both runs tick the
 children the same number of times; the figure is the mean wall time per tree tick, best of several
-runs, and the ratio of the two. ``k = 10`` is the target case (a skill runs for many ticks; the
-selector chooses once per subtask); ``k = 1`` chooses at every tick and is reported for information.
+runs, and the ratio of the two (the admissible selector's includes its typed history and its blackboard
+records). Targets (issue 9): with ``k = 10`` (a skill runs for many ticks; the selector chooses once per
+subtask) at most 1.2x; with ``k = 1`` and 100 children (all finish in one tick: 100 choices in one
+tick, the case where a choice that scanned every child cost 7-10x) at most 2x. Ten children finishing
+in one tick are reported for information: the run's fixed cost (entering, publishing, finishing)
+dominates there.
 """
 
 from __future__ import annotations
@@ -90,14 +94,14 @@ def run(quick: bool) -> list[Row]:
     for n in (10, 100):
         for k in (10, 1):
             plain, structure, graph = measure(n, k, repeats)
-            target = k == 10
+            bound = 1.2 if k == 10 else 2.0 if n == 100 else None
             for what, value in (("TaskStructure", structure), ("DiGraph", graph)):
                 ratio = value / plain
                 rows.append(Row(
                     name=f"{n} children, {k} tick{'s' if k > 1 else ''}/subtask, {what}",
                     value=f"{value * 1e6:.1f} vs {plain * 1e6:.1f} us = {ratio:.2f}x",
-                    target="<= 2x plain Selector" if target else "(information)",
-                    met=(ratio <= 2.0) if target else None,
+                    target=f"<= {bound:g}x plain Selector" if bound else "(information)",
+                    met=(ratio <= bound) if bound else None,
                 ))
     py_trees.blackboard.Blackboard.clear()
     return rows
