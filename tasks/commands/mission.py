@@ -1,5 +1,6 @@
-"""``ttm mission cleanup [--scene FILE] [--demos PATH...] [--seed N] [--record out.mp4|out.gif|DIR]
-[--tree-log run.jsonl] [--viewer] [--json]``: run the clean-up mission on the simulated robot.
+"""``ttm mission cleanup [--scene FILE | --random-scene SEED [--objects N]] [--demos PATH...] [--seed N]
+[--record out.mp4|out.gif|DIR] [--tree-log run.jsonl] [--viewer] [--json] [--skip-missing]``: run the clean-up
+mission on the simulated robot.
 
 Learns the temporal task model from the demonstrations (default: the 9 synthetic and the human one, which
 weighs 9), infers the constraints, builds the behaviour tree and runs it on the MuJoCo robot, headless.
@@ -12,7 +13,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 import time
 
 from tasks.cli import UsageError
@@ -26,11 +26,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("mission", choices=MISSIONS, help="the mission to run")
     p.add_argument("--scene", metavar="FILE", help="scene JSON (default: the paper's clean-up scene)")
     p.add_argument("--demos", nargs="+", metavar="PATH", help="demonstration files or folders (default: the clean-up demonstrations)")
+    p.add_argument("--random-scene", type=int, metavar="SEED",
+                   help="a random scene of this seed with its own demonstrations (tasks.cleanup.random_scene)")
+    p.add_argument("--objects", type=int, metavar="N", help="objects of the --random-scene (1-10; default: 2-10 drawn from SEED)")
     p.add_argument("--seed", type=int, help="jitter the object poses by up to 1 cm with this seed")
     p.add_argument("--record", metavar="OUT", help="render the run headless: out.gif, out.mp4 or a folder of PNG frames")
     p.add_argument("--tree-log", metavar="run.jsonl", help="write the behaviour tree's tick log (JSON lines)")
     p.add_argument("--viewer", action="store_true", help="watch in MuJoCo's passive viewer (needs a display)")
     p.add_argument("--json", action="store_true", help="print one JSON document instead of trees and a summary")
+    p.add_argument("--skip-missing", action="store_true",
+                   help="leave out the subtasks of objects the scene lacks (default: refuse such demonstrations)")
     p.set_defaults(run=run)
 
 
@@ -72,25 +77,38 @@ def run(args: argparse.Namespace) -> int:
     from robot_sim.robot import Robot
     from robot_sim.scene import SceneError, load_scene
     from robot_sim.world import World
-    from tasks.cleanup import DEMONSTRATIONS, SCENE
+    from tasks.cleanup import DEMONSTRATIONS, SCENE, random_scene
+    from tasks.cleanup.doable import MissingObjects, NothingToDo
     from tasks.cleanup.mission import jitter, run_mission
     from tasks.cleanup.record import Recorder
     from ttm.demonstration import load_demonstrations
     from ttm.errors import InputError
+    from ttm.files import check_output
 
-    demos = [d for path in (args.demos or [DEMONSTRATIONS]) for d in load_demonstrations(path)]
+    if args.tree_log:  # refused before the run, not after it
+        check_output(args.tree_log, "--tree-log", [args.scene or SCENE, *(args.demos or [DEMONSTRATIONS])])
+    if args.random_scene is not None and args.scene:
+        raise UsageError("give either --scene or --random-scene")
+    if args.objects is not None and args.random_scene is None:
+        raise UsageError("--objects needs --random-scene SEED")
+    generated = None
+    if args.random_scene is not None:
+        try:
+            generated = random_scene(args.random_scene, args.objects)
+        except ValueError as e:
+            raise UsageError(str(e)) from None
+    if args.demos or generated is None:
+        demos = [d for path in (args.demos or [DEMONSTRATIONS]) for d in load_demonstrations(path)]
+    else:
+        demos = list(generated.demonstrations)
     if not demos:
         raise UsageError(f"--demos {' '.join(args.demos)}: no demonstrations found")
     recorder = Recorder(args.record) if args.record else None
     try:
-        scene = jitter(load_scene(args.scene or SCENE), args.seed)
+        scene = jitter(generated.scene if generated else load_scene(args.scene or SCENE), args.seed)
         robot = Robot(World(scene))  # building the world checks the object names against the robot's
     except SceneError as e:
         raise InputError(str(e)) from None
-    absent = sorted({seg.object for d in demos for track in d.tracks.values() for seg in track if seg.object} - set(scene.names))
-    if absent:  # the robot will simply not see them; most likely demonstrations of another scene
-        print(f"ttm mission: warning: the demonstrations handle objects the scene does not have: {', '.join(absent)}",
-              file=sys.stderr)
     callbacks = [recorder] if recorder else []
     viewer = None
     if args.viewer:
@@ -106,16 +124,23 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         result = run_mission(scene, demos, robot=robot, tree_log=args.tree_log, on_tick=on_tick if callbacks else None,
-                             on_tree_change=None if args.json else on_tree_change)
+                             on_tree_change=None if args.json else on_tree_change, skip_missing=args.skip_missing)
     except TreeBuildError as e:
         raise InputError(f"{', '.join(map(str, args.demos or [DEMONSTRATIONS]))}: {e}") from None
+    except (MissingObjects, NothingToDo) as e:  # name both: either may be the wrong one
+        raise InputError(f"{', '.join(map(str, args.demos or [DEMONSTRATIONS]))} in {args.scene or SCENE}: {e}") from None
     finally:
         if viewer is not None:
             _close(viewer)
     written = recorder.write() if recorder else None
     if args.json:
-        print(json.dumps(result.to_dict(), indent=2))
+        doc = result.to_dict()
+        if generated is not None:
+            doc["random_scene"] = generated.summary()
+        print(json.dumps(doc, indent=2))
     else:
+        if generated is not None:
+            print(f"random scene {generated.seed}: {json.dumps(generated.summary())}")
         print(_summary(result))
         if written:
             print(f"recorded {len(recorder.frames)} frames to {written}")
