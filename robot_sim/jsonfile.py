@@ -31,6 +31,8 @@ def shown(value: Any) -> str:
     """``repr(value)`` cut to :data:`SHOWN` characters; a big container is not rendered whole."""
     if isinstance(value, (list, dict)) and len(value) > 20:
         value = type(value)(list(value.items())[:20]) if isinstance(value, dict) else value[:20]
+    if isinstance(value, int) and value.bit_length() > 1000:  # repr() refuses beyond 4300 digits
+        return f"an integer of about {int(abs(value).bit_length() * math.log10(2)) + 1} digits"
     text = repr(value)
     return text if len(text) <= SHOWN else text[: SHOWN - 3] + "..."
 
@@ -44,10 +46,12 @@ def _pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
 
 
 def _int(text: str) -> int:
-    value = int(text)
-    if abs(value) >= MAX_INT:
-        raise Invalid(f"the integer {shown(text)} is beyond the range of a number ({len(text)} digits)")
-    return value
+    digits = len(text.lstrip("-"))
+    # More than 308 digits is beyond 2**1023 for sure, and is not even converted (Python refuses to convert
+    # more than 4300 digits); 308 digits may be either side.
+    if digits > 308 or (digits == 308 and abs(int(text)) >= MAX_INT):
+        raise Invalid(f"the integer {shown(text)} is beyond the range of a number ({digits} digits)")
+    return int(text)
 
 
 def _too_deep(doc: Any) -> bool:
@@ -103,6 +107,8 @@ def number(value: Any, key: str, low: float = -math.inf, high: float = math.inf,
         raise Invalid(f"{key} must be a number, got {shown(value)}")
     if isinstance(value, float) and not math.isfinite(value):
         raise Invalid(f"{key} is not finite ({value})")
+    if isinstance(value, int) and abs(value) >= MAX_INT:
+        raise Invalid(f"{key} is beyond the range of a number, got {shown(value)}")
     if value < low or value > high or (above and value == low):
         lo = "" if low == -math.inf else f"{'>' if above else '>='} {low:g}"
         hi = "" if high == math.inf else f"<= {high:g}"

@@ -264,7 +264,7 @@ def validate(scene: Scene) -> None:
         seen.add(o.name)
     for o in scene.objects:
         if o.on is not None and o.on not in seen:
-            raise SceneError(f"{src}: object {o.name!r}: unknown 'on' target {o.on!r} (have {', '.join(sorted(seen))})")
+            raise SceneError(f"{src}: object {o.name!r}: unknown 'on' target {shown(o.on)} (have {', '.join(sorted(seen))})")
         chain, cur = [o.name], o
         while cur.on is not None:
             if cur.on in chain:
@@ -385,20 +385,20 @@ def _colour(value: Any, where: str) -> tuple[float, float, float, float]:
     if isinstance(value, str):
         h = value.lstrip("#")
         if len(h) != 6 or any(c not in "0123456789abcdefABCDEF" for c in h):
-            raise SceneError(f"{where} must be '#rrggbb' or [r, g, b(, a)] in 0..1, got {value!r}")
+            raise SceneError(f"{where} must be '#rrggbb' or [r, g, b(, a)] in 0..1, got {shown(value)}")
         return (int(h[0:2], 16) / 255, int(h[2:4], 16) / 255, int(h[4:6], 16) / 255, 1.0)
     rgba = _numbers(value, (3, 4), where)
     if any(not 0 <= c <= 1 for c in rgba):
-        raise SceneError(f"{where} must be in 0..1, got {value!r}")
+        raise SceneError(f"{where} must be in 0..1, got {shown(value)}")
     return (*rgba, 1.0) if len(rgba) == 3 else rgba  # type: ignore[return-value]
 
 
 def _object(d: Any, where: str) -> SceneObject:
     if not isinstance(d, dict):
-        raise SceneError(f"{where}: an object is a JSON object, got {d!r}")
+        raise SceneError(f"{where}: an object is a JSON object, got {shown(d)}")
     name = d.get("name")
     if not isinstance(name, str) or not name or not all(c.isalnum() or c == "_" for c in name):
-        raise SceneError(f"{where}: 'name' must be a word of letters, digits and '_', got {name!r}")
+        raise SceneError(f"{where}: 'name' must be a word of letters, digits and '_', got {shown(name)}")
     if name in RESERVED_NAMES:
         raise SceneError(f"{where}: the name {name!r} is reserved")
     where = f"{where} {name!r}"
@@ -411,7 +411,7 @@ def _object(d: Any, where: str) -> SceneObject:
     size = _numbers(d["size"], 3, f"{where}: 'size'", positive=True)
     shape = d.get("shape", "box")
     if shape not in SHAPES:
-        raise SceneError(f"{where}: 'shape' must be one of {', '.join(map(repr, SHAPES))}, got {shape!r}")
+        raise SceneError(f"{where}: 'shape' must be one of {', '.join(map(repr, SHAPES))}, got {shown(shape)}")
     if shape == "cylinder" and abs(size[0] - size[1]) > 1e-9:
         raise SceneError(f"{where}: a cylinder's 'size' is [diameter, diameter, height], got {list(size)}")
     if min(size) < MIN_SIZE:
@@ -423,7 +423,7 @@ def _object(d: Any, where: str) -> SceneObject:
     colour = _colour(d.get("colour", d.get("color", [0.6, 0.6, 0.6])), f"{where}: 'colour'")
     on = d.get("on")
     if on is not None and not isinstance(on, str):
-        raise SceneError(f"{where}: 'on' must be an object's name, got {on!r}")
+        raise SceneError(f"{where}: 'on' must be an object's name, got {shown(on)}")
     if on == name:
         raise SceneError(f"{where}: it cannot lie on itself")
     pose = None
@@ -445,7 +445,7 @@ def _section(d: Any, where: str, keys: tuple[str, ...]) -> dict:
     """``d`` checked to be a JSON object with no key but ``keys`` (a section of the scene: table, box, robot)."""
     expected = ", ".join(map(repr, keys))
     if not isinstance(d, dict):
-        raise SceneError(f"{where}: expected an object with {expected}, got {d!r}")
+        raise SceneError(f"{where}: expected an object with {expected}, got {shown(d)}")
     unknown = set(d) - set(keys)
     if unknown:
         raise SceneError(f"{where}: unknown key(s) {', '.join(sorted(unknown))} (expected {expected})")

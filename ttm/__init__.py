@@ -6,6 +6,7 @@ model), :mod:`ttm.inference` (the five inference steps as functions, with :mod:`
 path consistency), :mod:`ttm.trace` (each step's result and ``explain``) and :mod:`ttm.structure` (the
 result), :mod:`ttm.render` (text and DOT views of structures and steps).
 Evaluation: :mod:`ttm.synthetic` (demonstrations generated from a task spec) and :mod:`ttm.evaluation`
-(precision/recall over learning scenarios, baselines, noise). :mod:`ttm.errors` and :mod:`ttm.files`
-hold the input-error type and atomic file output.
+(precision/recall over learning scenarios, baselines, noise). :mod:`ttm.errors` holds the input-error
+type; :mod:`ttm.files` is the one reading layer every reader uses (limits, checked fields) and the output
+rules (atomic writes, refused targets).
 """

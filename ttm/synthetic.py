@@ -300,7 +300,7 @@ def _parse_subtask(s: Any, i: int, hands: tuple[str, ...]) -> SubtaskSpec:
 
 def _relation(value: Any, where: str) -> Relation:
     if not isinstance(value, str):
-        raise SpecError(f"{where}: the relation must be a name, got {value!r}")
+        raise SpecError(f"{where}: the relation must be a name, got {shown(value)}")
     try:
         return parse_relation(value)
     except ValueError as e:

@@ -63,3 +63,13 @@ def test_both_refuse_files_too_big_and_files_that_are_not_regular(tmp_path, modu
         _read(module, tmp_path / "big.json")
     with pytest.raises(Refused, match="not a regular file|is a folder"):
         _read(module, tmp_path)
+
+
+@pytest.mark.parametrize("module", [reader, scene_reader], ids=["ttm.files", "robot_sim.jsonfile"])
+@pytest.mark.parametrize("digits", [308, 309, 5000, 100_000])  # Python refuses to convert more than 4300
+def test_huge_integers_are_refused_without_converting_them(tmp_path, module, digits):
+    (tmp_path / "f.json").write_text('{"a": -' + "9" * digits + "}")
+    with pytest.raises(Refused, match=f"beyond the range of a number \\({digits} digits\\)"):
+        _read(module, tmp_path / "f.json")
+    with pytest.raises(module.Invalid, match="got an integer of about 5001 digits"):
+        module.number(10**5000, "x")

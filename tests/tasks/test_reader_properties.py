@@ -47,7 +47,8 @@ VALID = {
 }
 
 json_values = st.recursive(
-    st.none() | st.booleans() | st.integers(-(10**400), 10**400) | st.floats() | st.text(max_size=12)
+    st.none() | st.booleans() | st.integers(-(10**400), 10**400) | st.sampled_from([10**4000, -(2**1023)])
+    | st.floats() | st.text(max_size=12)
     | st.sampled_from(["", "lift", "lift cup", "left", "before", "x\ny", "S1", "rusk", "#ffffff"]),
     lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=10), inner, max_size=4),
     max_leaves=20,
