@@ -83,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
     from tasks.cleanup.doable import MissingObjects, NothingToDo
     from tasks.cleanup.mission import jitter, run_mission
     from tasks.cleanup.record import Recorder
-    from ttm.demonstration import load_demonstrations
+    from ttm.demonstration import check_distinct, load_demonstrations
     from ttm.errors import InputError
     from ttm.files import check_output
 
@@ -99,6 +99,8 @@ def run(args: argparse.Namespace) -> int:
             generated = random_scene(args.random_scene, args.objects)
         except ValueError as e:
             raise UsageError(str(e)) from None
+    if args.demos:
+        check_distinct(args.demos)  # a file given twice would count twice
     if args.demos or generated is None:
         demos = [d for path in (args.demos or [DEMONSTRATIONS]) for d in load_demonstrations(path)]
     else:

@@ -145,6 +145,7 @@ def test_outputs_in_a_read_only_folder_are_refused_before_work(capsys, files, co
     (lambda f: ["learn", DEMO, DEMO, "-o", f["out"] / "m.json"], f"{DEMO}: given twice"),
     (lambda f: ["learn", DEMOS, DEMO, "-o", f["out"] / "m.json"], f"{DEMO}: given twice (through {DEMOS} and {DEMO})"),
     (lambda f: ["learn", DEMO, "-o", f["out"] / "no" / "m.json"], "does not exist"),
+    (lambda f: ["mission", "cleanup", "--demos", DEMOS, DEMO], f"{DEMO}: given twice (through {DEMOS} and {DEMO})"),
 ])
 def test_an_output_that_is_an_input_is_refused(capsys, files, argv, named):
     refused(capsys, argv(files), named, folder=files["out"])
