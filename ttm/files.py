@@ -93,17 +93,13 @@ def _int(text: str) -> int:
 
 
 def _too_deep(doc: Any) -> bool:
-    """Whether arrays and objects nest deeper than :data:`MAX_DEPTH` (an iterative walk over containers)."""
-    stack = [(doc, 1)]
-    while stack:
-        value, depth = stack.pop()
-        children = value.values() if isinstance(value, dict) else value
-        for v in children:
-            if isinstance(v, (list, dict)):
-                if depth + 1 > MAX_DEPTH:
-                    return True
-                stack.append((v, depth + 1))
-    return False
+    """Whether arrays and objects nest deeper than :data:`MAX_DEPTH` (level by level, no recursion)."""
+    level = [doc]
+    for _ in range(MAX_DEPTH):
+        level = [v for c in level for v in (c.values() if type(c) is dict else c) if type(v) is dict or type(v) is list]
+        if not level:
+            return False
+    return True
 
 
 def parse_json(text: str, source: str, error: type[InputError] = InputError) -> Any:
