@@ -9,9 +9,9 @@ import json
 import pathlib
 import random
 import tempfile
-import time
 
 from benchmarks import Row
+from benchmarks.bench_core import _best
 from ttm.demonstration import load_demonstrations
 from ttm.files import parse_json
 
@@ -24,15 +24,6 @@ def _file(n_demos: int, folder: pathlib.Path) -> pathlib.Path:
     path = folder / "demos.json"
     path.write_text(json.dumps(demos))
     return path
-
-
-def _best(f, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        f()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def run(quick: bool) -> list[Row]:
