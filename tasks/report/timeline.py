@@ -33,8 +33,8 @@ class Event:
         tick: the tick it happened in.
         time: its simulated time (s), or the tick for a log without times.
         subtask: the subtask (empty for the selector's last word).
-        kind: ``started``, ``done``, ``deferred`` (failed, to be retried when the world changes),
-            ``failed`` (no retry now) or ``finished`` (the selector ended).
+        kind: ``started``, ``done``, ``deferred`` (a wait: retried when the world changes, no attempt
+            spent), ``failed`` (an attempt spent), ``interrupted`` (halted) or ``finished`` (the selector ended).
         arms: the arm(s) the subtask held, ``"right"``, ``"left+right"`` or ``""``.
         reason: why it failed, or the selector's last message.
     """
@@ -88,6 +88,11 @@ def selector_node(record: Record) -> tuple[str, Record] | None:
     return None
 
 
+def _tries(state: dict[str, typing.Any], name: str) -> int:
+    """How often the selector started ``name``: attempts spent or running, and deferrals (which spend none)."""
+    return state["attempts"].get(name, 0) + state.get("deferrals", {}).get(name, 0)
+
+
 def _arms(record: Record, top: str) -> str:
     """The arms named by acquire-arm messages below behaviour ``top`` (sorted, ``+``-joined)."""
     behaviours, found, stack = record["behaviours"], set(), [top]
@@ -109,7 +114,7 @@ class Timeline:
         self.time = 0.0
         self.tick = -1
         self._open: dict[str, Span] = {}
-        self._state: dict[str, typing.Any] = {"done": [], "deferred": {}, "attempts": {}, "failures": {}, "running": []}
+        self._state: dict[str, typing.Any] = {"done": [], "deferred": {}, "deferrals": {}, "attempts": {}, "failures": {}, "running": []}
         self._status = "INVALID"
 
     @classmethod
@@ -155,36 +160,42 @@ class Timeline:
         behaviours = record["behaviours"]
         child_ids = {behaviours[c]["name"]: c for c in node.get("children", ())}
         before, self._state = self._state, state
-        done_before = set(before["done"])
         running = set(state["running"])
         names = [behaviours[c]["name"] for c in node.get("children", ())]
-        started = {n: state["attempts"].get(n, 0) - before["attempts"].get(n, 0) for n in names}
+        started = {n: max(0, _tries(state, n) - _tries(before, n)) for n in names}
         for name in names:  # ends first: a tick that ends one attempt and starts the next tells it in that order
             if name in self._open:
                 if not self._open[name].arms:
                     self._open[name] = dataclasses.replace(self._open[name], arms=_arms(record, child_ids[name]))
                 if started[name] or name not in running:
-                    self._close(name, state, done_before)
+                    self._close(name, state, before)
         for name in names:
             for k in range(started[name]):
-                attempt = state["attempts"][name] - started[name] + k + 1
+                attempt = _tries(state, name) - started[name] + k + 1
                 span = Span(name, attempt, _arms(record, child_ids[name]), self.time, None, self.tick, None, "running")
                 self._open[name] = span
                 self.events.append(Event(self.tick, self.time, name, "started", span.arms))
                 if k < started[name] - 1 or name not in running:
-                    self._close(name, state, done_before)
+                    self._close(name, state, before)
         status = node["status"]
         if status in ("SUCCESS", "FAILURE") and status != self._status:
             self.events.append(Event(self.tick, self.time, "", "finished", reason=node.get("message", "")))
         self._status = status
 
-    def _close(self, name: str, state: dict[str, typing.Any], done_before: set[str]) -> None:
+    def _close(self, name: str, state: dict[str, typing.Any], before: dict[str, typing.Any]) -> None:
         span = self._open.pop(name)
-        success = name in state["done"] and name not in done_before
-        reason = "" if success else state["failures"].get(name, "")
-        self.spans.append(dataclasses.replace(span, end=self.time, end_tick=self.tick, outcome="success" if success else "failure", reason=reason))
-        retry = name in state["deferred"] and state["attempts"].get(name, 0) < state.get("retries", 1 << 30)
-        kind = "done" if success else "deferred" if retry else "failed"
+        if name in state["done"] and name not in before["done"]:
+            kind, outcome, reason = "done", "success", ""
+        elif state.get("deferrals", {}).get(name, 0) > before.get("deferrals", {}).get(name, 0):
+            kind, outcome, reason = "deferred", "failure", state["deferred"].get(name, "")  # a wait: no attempt spent
+        elif "deferrals" not in state and name in state["deferred"] and state["attempts"].get(name, 0) < state.get("retries", 1 << 30):
+            kind, outcome, reason = "deferred", "failure", state["deferred"][name]  # a log of the selector before deferrals
+        elif state["failures"].get(name) and (state["attempts"].get(name, 0) > before["attempts"].get(name, 0) - (name in before["running"])
+                                              or state["failures"].get(name) != before["failures"].get(name)):
+            kind, outcome, reason = "failed", "failure", state["failures"][name]
+        else:
+            kind, outcome, reason = "interrupted", "failure", "interrupted"
+        self.spans.append(dataclasses.replace(span, end=self.time, end_tick=self.tick, outcome=outcome, reason=reason))
         self.events.append(Event(self.tick, self.time, name, kind, span.arms, reason))
 
     def all_spans(self) -> list[Span]:
