@@ -828,7 +828,8 @@ class AdmissibleSubtaskSelector(py_trees.composites.Composite):
             self._held[n] = None
         else:
             self._failures[n] = reason
-            self._held[n] = now + self.retry_delay if self.retry_delay is not None else _NEVER
+            spent = self._attempts.get(n, 0) >= self.retries
+            self._held[n] = now + self.retry_delay if self.retry_delay is not None and not spent else _NEVER
 
     def _finish(self, now: float) -> None:
         """Settle the status when no child runs and none can be started in this tick."""
