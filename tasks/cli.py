@@ -1,4 +1,4 @@
-"""The ``ttm`` command.
+"""ttm learns temporal task models from bimanual demonstrations, infers their subtasks and constraints, and runs them as behaviour trees on a simulated bimanual robot.
 
 Exit codes: 0 success; 2 bad input (one line on stderr naming the file, no traceback); 1 internal error
 or, for commands that say so, a failed run.
@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import pathlib
 import pkgutil
+import re
 import sys
 import warnings
 
@@ -23,8 +25,28 @@ class UsageError(Exception):
     """Bad input from the user: reported in one line with exit code 2."""
 
 
+def plain(text: str) -> str:
+    """Help text without reStructuredText markup: ``code`` and :role:`target` become their text."""
+    return re.sub(r":[a-z]+:`~?([^`]*)`", r"\1", re.sub(r"``([^`]*)``", r"\1", text))
+
+
+class _PlainFormatter(argparse.HelpFormatter):
+    """argparse's formatter over :func:`plain` text (the descriptions are the commands' docstrings)."""
+
+    def _format_text(self, text: str) -> str:
+        return super()._format_text(plain(text))
+
+    def _expand_help(self, action: argparse.Action) -> str:
+        return plain(super()._expand_help(action))
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse with its errors in one line (the usage is one ``--help`` away), like every other error."""
+    """argparse with its errors in one line (the usage is one ``--help`` away), like every other error,
+    and plain help text."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", _PlainFormatter)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str):  # type: ignore[override]
         self.exit(2, one_line(f"{self.prog}: error: {message} (see {self.prog} --help)") + "\n")
@@ -38,10 +60,43 @@ def one_line(text: str) -> str:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="ttm", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"ttm {version()}", help="print the version and exit")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for info in sorted(pkgutil.iter_modules(tasks.commands.__path__), key=lambda m: m.name):
         importlib.import_module(f"tasks.commands.{info.name}").register(sub)
     return parser
+
+
+def progress(label: str, unit: str):
+    """A tqdm progress bar on stderr when stderr is a terminal (a log file gets none), else None; the bar is
+    fed ``(done, total)``."""
+    if not sys.stderr.isatty():
+        return None
+    from tqdm import tqdm
+
+    bar = None
+
+    def update(done: int, total: int) -> None:
+        nonlocal bar
+        if bar is None:
+            bar = tqdm(total=total, desc=label, unit=unit, file=sys.stderr, dynamic_ncols=True)
+        bar.update(done - bar.n)
+        if done >= total:
+            bar.close()
+
+    return update
+
+
+def version() -> str:
+    """The installed distribution's version, else the checkout's pyproject.toml."""
+    from importlib import metadata
+
+    try:
+        return metadata.version("ttm")
+    except metadata.PackageNotFoundError:
+        pyproject = pathlib.Path(__file__).resolve().parents[1] / "pyproject.toml"
+        found = re.search(r'^version\s*=\s*"([^"]+)"', pyproject.read_text(encoding="utf-8"), re.M) if pyproject.is_file() else None
+        return found.group(1) if found else "unknown"
 
 
 def main(argv: list[str] | None = None) -> int:

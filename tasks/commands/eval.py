@@ -17,11 +17,10 @@ import io
 import json
 import os
 import pathlib
-import sys
 import time
 
 import tasks
-from tasks.cli import UsageError
+from tasks.cli import UsageError, progress
 from tasks.commands.infer import add_inference_flags, inference_params
 from tasks.sweep.command import executor
 from ttm.allen import DEFAULT_MARGIN, MAX_MARGIN
@@ -50,7 +49,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                         help="run on Ray: a local one, or the cluster at ADDRESS (e.g. auto); needs the ray extra")
     p.add_argument("--margin", type=float, default=DEFAULT_MARGIN,
                    help=f"soft Allen margin in seconds, 0..{MAX_MARGIN:g} (default {DEFAULT_MARGIN})")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (one is drawn only when stderr is a terminal)")
     add_inference_flags(p)
     p.set_defaults(run=run)
 
@@ -69,22 +68,6 @@ def dataset_folder(name: str) -> pathlib.Path:
     return path
 
 
-class ProgressBar:
-    """A one-line progress bar on a stream (stderr), redrawn in place."""
-
-    def __init__(self, label: str, stream: io.TextIOBase | None = None, width: int = 30):
-        # sys.stderr is looked up now, not at import: it may have been replaced since (pytest does).
-        self.label, self.stream, self.width, self.t0 = label, stream or sys.stderr, width, time.perf_counter()
-
-    def __call__(self, done: int, total: int) -> None:
-        filled = int(self.width * done / total)
-        bar = "#" * filled + "." * (self.width - filled)
-        elapsed = time.perf_counter() - self.t0
-        end = "\n" if done == total else ""
-        self.stream.write(f"\r{self.label} [{bar}] {done}/{total} scenarios, {elapsed:.1f} s{end}")
-        self.stream.flush()
-
-
 def run(args: argparse.Namespace) -> int:
     noise, params = checked_options(args)
     datasets = [load_dataset(dataset_folder(name)) for name in args.datasets]
@@ -94,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
     runner = executor(args) if args.ray is not None else None
     try:
         for ds in datasets:
-            bar = None if args.quiet else ProgressBar(ds.name)
+            bar = None if args.quiet else progress(ds.name, "scenario")
             t0 = time.perf_counter()
             ev = evaluate(ds, args.scenarios, args.seed, noise, args.margin, params, args.workers, bar, runner)
             print(summary(ev, len(ds.demonstrations), time.perf_counter() - t0))

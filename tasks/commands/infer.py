@@ -19,8 +19,9 @@ from tasks.cli import UsageError
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("infer", help="infer subtasks and temporal constraints from a model",
                        description=__doc__.split(":", 1)[1].strip())
-    p.add_argument("model", metavar="MODEL.json")
-    p.add_argument("--format", choices=("text", "json", "dot"), default="text")
+    p.add_argument("model", metavar="MODEL.json", help="a model written by ttm learn")
+    p.add_argument("--format", choices=("text", "json", "dot"), default="text",
+                   help="text to read (default), json (ttm-structure/1) or dot (Graphviz: subtasks, threads, order)")
     p.add_argument("-o", "--output", metavar="FILE", help="write here (atomically) instead of stdout (-)")
     p.add_argument("--closure", action="store_true", help="list every implied subtask relation, not the reduction")
     p.add_argument("--explain", nargs=2, metavar="ACTION",
@@ -31,11 +32,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
+THRESHOLDS = {
+    "support": "leave out actions shown in less than this share of the demonstrations' weight",
+    "precedence_share": "step 1: a pair counts as mostly ordered when before/meets/after/met_by make this share of its observations",
+    "contradiction": "step 1: an order reversed in this share of a pair's observations or more is contradictory and removed",
+    "dominance": "steps 2-5: a relation is predominant above this share of the weight of the demonstrations showing both actions",
+}
+"""What each :class:`~ttm.inference.InferenceParams` threshold decides, for the command-line help."""
+
+
 def add_inference_flags(p: argparse.ArgumentParser) -> None:
     """One ``--NAME`` flag per :class:`~ttm.inference.InferenceParams` field (``--precedence-share`` ...)."""
     for f in dataclasses.fields(InferenceParams):
-        p.add_argument(f"--{f.name.replace('_', '-')}", type=float, default=None, dest=f.name,
-                       help=f"inference threshold (default {f.default})")
+        p.add_argument(f"--{f.name.replace('_', '-')}", type=float, default=None, dest=f.name, metavar="SHARE",
+                       help=f"{THRESHOLDS.get(f.name, 'inference threshold')} (0-1, default {f.default})")
 
 
 def inference_params(args: argparse.Namespace) -> dict[str, float]:

@@ -21,11 +21,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description=__doc__.split(":", 1)[1].strip())
     actions = p.add_subparsers(dest="action", required=True, metavar="ACTION")
     show = actions.add_parser("show", help="print one tick of the log as a text tree")
-    show.add_argument("log", metavar="LOG.jsonl")
+    show.add_argument("log", metavar="LOG.jsonl", help="a tick log (ttm mission cleanup --tree-log)")
     show.add_argument("--tick", type=int, default=None, help="the tick to show (default: the last)")
     show.set_defaults(run=run_show)
     render = actions.add_parser("render", help="draw one tick of the log (.dot, .svg or .png)")
-    render.add_argument("log", metavar="LOG.jsonl")
+    render.add_argument("log", metavar="LOG.jsonl", help="a tick log (ttm mission cleanup --tree-log)")
     render.add_argument("--tick", type=int, default=None, help="the tick to draw (default: the last)")
     render.add_argument("-o", "--output", metavar="FILE", required=True, help="tree.svg, tree.png or tree.dot (written atomically)")
     render.set_defaults(run=run_render)
@@ -36,7 +36,11 @@ def _record(args: argparse.Namespace) -> dict:
 
 
 def run_show(args: argparse.Namespace) -> int:
-    print(display.text(_record(args)), end="")
+    records = read_tick_log(args.log)
+    record = record_at(records, args.tick, args.log)
+    when = f", {record['sim_time']:.2f} s simulated" if "sim_time" in record else ""
+    print(f"tick {record['tick']} (of {records[0]['tick']}..{records[-1]['tick']}){when}")
+    print(display.text(record), end="")
     return 0
 
 

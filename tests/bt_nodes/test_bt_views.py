@@ -75,8 +75,10 @@ def test_dot_draws_the_precedence_between_the_selector_children(log_path):
 
 def test_cli_show_replays_a_tick(log_path, capsys):
     assert main(["tree", "show", str(log_path), "--tick", "0"]) == 0
-    out = capsys.readouterr().out
-    assert out == display.text(record_at(read_tick_log(log_path), 0))
+    head, tree = capsys.readouterr().out.split("\n", 1)
+    records = read_tick_log(log_path)
+    assert head.startswith(f"tick 0 (of 0..{records[-1]['tick']})")  # which tick is shown
+    assert tree == display.text(record_at(records, 0))
     assert main(["tree", "show", str(log_path)]) == 0
     assert "{done #3}" in capsys.readouterr().out
 

@@ -23,7 +23,7 @@ def test_eval_writes_json_and_plot(tmp_path, capsys):
     assert all(len(ttm[k]) == 216 for k in ("precision_mean", "precision_std", "recall_mean", "recall_std", "correct_fraction"))
     assert png.read_bytes().startswith(PNG)
     captured = capsys.readouterr()
-    assert "3/3 scenarios" in captured.err and "[" in captured.err  # the progress bar
+    assert "\r" not in captured.err  # no progress bar in a captured (non-terminal) stderr: see test_cli_help
     assert "motor_disassembly: 216 demonstrations" in captured.out
 
 
