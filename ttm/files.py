@@ -25,6 +25,7 @@ import signal
 import stat
 import sys
 import tempfile
+import threading
 from contextlib import contextmanager
 from typing import Any, Iterable, Iterator
 
@@ -361,4 +362,5 @@ def clean_up_on_sigterm() -> None:
     def handler(signum: int, frame: Any) -> None:
         raise SystemExit(128 + signum)
 
-    signal.signal(signal.SIGTERM, handler)
+    if threading.current_thread() is threading.main_thread():  # signals are handled there only
+        signal.signal(signal.SIGTERM, handler)

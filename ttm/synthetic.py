@@ -269,7 +269,12 @@ def _parse_spec(d: Any) -> TaskSpec:
         kwargs["pause"] = TimeSpec.from_json(d["pause"], "pause")
     with at("spec", SpecError):
         name = checked_name(d["name"], "'name'")
-    return TaskSpec(name, hands, tuple(subtasks), tuple(precedence), **kwargs)
+    spec = TaskSpec(name, hands, tuple(subtasks), tuple(precedence), **kwargs)
+    actions = [a for sub in spec.subtasks for a in sub.actions]
+    longest = sum(a.duration.bounds[1] + spec.clearance for a in actions) + len(spec.subtasks) * spec.pause.bounds[1]
+    if longest > MAX_TIME:  # generated segments must stay within the times a demonstration may have
+        raise SpecError(f"spec: a demonstration could last {longest:g} s, beyond the {MAX_TIME:g} s segments may reach")
+    return spec
 
 
 def _parse_subtask(s: Any, i: int, hands: tuple[str, ...]) -> SubtaskSpec:

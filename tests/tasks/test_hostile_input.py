@@ -365,6 +365,8 @@ def test_eval_parameters_have_upper_bounds(capsys, tmp_path, argv, named):
     ("spec", lambda d: d.update(precedense=[]), "spec.json: spec: unknown key 'precedense'"),
     ("spec", lambda d: d["subtasks"][0]["actions"][0].update(duration=[1, 1e300]), "a time must be a number >= 0 and <= 1e+09"),
     ("spec", lambda d: d["subtasks"][0]["actions"][0].update(verb="pour\r"), "'verb' contains a control character"),
+    ("spec", lambda d: [a.update(duration=[1, 5e8]) for s in d["subtasks"] for a in s["actions"]],
+     "spec: a demonstration could last"),
 ])
 def test_task_specs_and_ground_truth_name_the_item(capsys, tmp_path, which, change, named):
     docs = {k: json.loads(pathlib.Path(f"tasks/muesli/{f}").read_text()) for k, f in (("truth", "ground_truth.json"), ("spec", "spec.json"))}
