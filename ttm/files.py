@@ -16,6 +16,7 @@ Writing: :func:`write_atomic` (see :func:`check_output` for the rules on output 
 
 from __future__ import annotations
 
+import errno
 import json
 import math
 import os
@@ -328,7 +329,7 @@ def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
     except FileNotFoundError:
         mode = None
     if mode is not None and not stat.S_ISREG(mode):
-        raise OSError(21 if stat.S_ISDIR(mode) else 22, "not a regular file; refused", os.fspath(path))
+        raise OSError(errno.EISDIR if stat.S_ISDIR(mode) else errno.EINVAL, "not a regular file; refused", os.fspath(path))
     tmp = None
     try:
         fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
