@@ -76,9 +76,13 @@ history     tuple of :class:`Attempt`, every attempt of the run in the order it 
 
 The same records are properties of the selector (:attr:`~AdmissibleSubtaskSelector.done`, ...).
 
-Cost: a choice costs O(1) plus the children held back (the admissible children are kept sorted by
-preference, and each child keeps the count of its pending predecessors, updated when a child is done);
-a change of the constraints costs one recompilation.
+Cost: a choice costs O(1) plus the children held back and the postconditions read (the free children
+are kept sorted by preference, and each child keeps the count of its pending direct predecessors,
+updated along its successors when it is done). Whether the constraints changed is O(1) too: a
+callable's TaskStructure is compared by identity, then by value; a DiGraph is marked in its
+``__networkx_cache__``, which networkx empties on every edit of the graph (for a graph without one, its
+adjacency is read through the public ``succ``). A change costs one recompilation. A key-function
+``order`` is called for the free children at each choice.
 """
 
 from __future__ import annotations
@@ -177,7 +181,8 @@ class _Compiled:
             that name no child); a child on a cycle lists itself, so it is never admissible.
         succ: per child, the children it directly precedes (through nodes that name no child); a
             child's count of pending direct predecessors is updated along these when it is done.
-        pred_count: per child, how many children directly precede it (a child on a cycle counts itself).
+        pred: per child, the children that directly precede it (a child on a cycle lists its whole cycle,
+            itself included, so its count never reaches zero).
         rank: per child, its position in the most often demonstrated order (TaskStructure only).
         alias: subtask id -> child name, so an ``order`` may name subtasks by id.
         external: constraint nodes that name no child.
@@ -622,13 +627,14 @@ class AdmissibleSubtaskSelector(py_trees.composites.Composite):
             self._skipped.add(n)
             self._waits_changed = True
             self._irregular = True
-            self._unfree(n)
+            self._unfree(n)  # (a running child is not on the free list)
         waiting, done, free, rank = self._waiting, self._done_set, self._free, self._rank
         for s in self._compiled.succ[n]:
             waiting[s] -= 1
             if not waiting[s] and s not in done:
                 bisect.insort(free, rank[s])
-        self._world_changed()
+        if self._held:
+            self._world_changed()
 
     def _mark_pending(self, n: str) -> None:
         self._done.remove(n)
@@ -801,20 +807,11 @@ class AdmissibleSubtaskSelector(py_trees.composites.Composite):
     def _settle(self, child: py_trees.behaviour.Behaviour, now: float) -> None:
         """Record how a child's attempt ended: done, deferred (a wait) or failed (held back until a retry)."""
         n = child.name
-        if child.status is _SUCCESS:  # the hot path, inlined: _end(child, "success", ...) and _mark_done(n)
+        if child.status is _SUCCESS:  # the hot path: _end(child, "success", "", now) inlined
             self._active.remove(child)
             start_tick, start_time = self._started.pop(n)
             self._history.append(Attempt(n, start_tick, self._tick, "success", "", start_time, now))
-            self._done.append(n)
-            done = self._done_set
-            done.add(n)
-            waiting, free, rank = self._waiting, self._free, self._rank
-            for s in self._compiled.succ[n]:
-                waiting[s] -= 1
-                if not waiting[s] and s not in done:
-                    bisect.insort(free, rank[s])
-            if self._held:
-                self._world_changed()
+            self._mark_done(n)
             return
         reason = child.feedback_message or f"{n} failed without a message"
         others = len(self._active) > 1 or any(m != n and self._may_start(m, 0.0, timed=False) for m in self._preferred())
