@@ -373,3 +373,28 @@ def test_bad_numbers_and_names_are_errors_at_construction():
         with pytest.raises(ValueError, match=message):
             AdmissibleSubtaskSelector("task", nx.DiGraph(), [Leaf("a", [])], **kwargs)
 
+
+
+# 8. choices in O(changed) -------------------------------------------------------------------
+
+
+def test_unchanged_constraints_are_compiled_once_and_a_change_once_more(monkeypatch):
+    import bt_nodes.selector as selector_module
+
+    calls = []
+    real = selector_module._compile
+    monkeypatch.setattr(selector_module, "_compile", lambda *a: calls.append(1) or real(*a))
+    g = nx.DiGraph([(f"c{i}", f"c{i + 1}") for i in range(29)])
+    log = []
+    sel = AdmissibleSubtaskSelector("task", g, [Leaf(f"c{i}", log) for i in range(30)])
+    sel.tick_once()  # 30 choices in one tick
+    assert sel.status == Status.SUCCESS and len(calls) == 1
+    structure = cleanup_structure()
+    sel = AdmissibleSubtaskSelector("task2", lambda: TaskStructure(structure.subtasks, structure.precedence), [Leaf(n, log) for n in ("cereal_bars", "soy_milk", "rusk")])
+    sel.tick_once()  # a new but equal structure at every choice
+    assert sel.status == Status.SUCCESS and len(calls) == 2
+    g.add_edge("c0", "c5")  # an edit in place: noticed at the next choice
+    sel = AdmissibleSubtaskSelector("task3", g, [Leaf(f"c{i}", log) for i in range(30)])
+    g.remove_edge("c0", "c5")
+    sel.tick_once()
+    assert len(calls) == 4
