@@ -48,20 +48,10 @@ def _resting(scene, seconds: float) -> float:
     return time.perf_counter() - start
 
 
-def _pictures(scene, demos) -> list[str]:
-    from tasks.cleanup.record import Recorder, frame_strip
+def _pictures() -> list[str]:
+    from tasks.report.pictures import film
 
-    recorder = Recorder(DOCS / "cleanup.gif", fps=5, speed=3, width=320, height=240)
-    result = run_mission(scene, demos, on_tick=recorder)
-    recorder.write()
-    start = recorder.times[0]
-    moments = [(start, "cereal bars hidden")]
-    for e in result.events:
-        if e.status == "success" and e.action.startswith("lift"):
-            moments.append((e.sim_time, e.action))
-    moments.append((recorder.times[-1], "all in the box"))
-    strip = frame_strip(recorder.frames, recorder.times, moments, DOCS / "cleanup_strip.png")
-    return [str(p.relative_to(DOCS.parent)) for p in (strip, DOCS / "cleanup.gif")]
+    return [str(p.relative_to(DOCS.parent)) for p in film(DOCS)]
 
 
 def run(quick: bool) -> list[Row]:
@@ -89,5 +79,5 @@ def run(quick: bool) -> list[Row]:
         Row("mission outcome", "success" if mission.success else f"FAILED: {mission.message}", "success", mission.success),
     ]
     if not quick:
-        rows.append(Row("pictures", ", ".join(_pictures(scene, demos)), "", None))
+        rows.append(Row("pictures", ", ".join(_pictures()), "", None))
     return rows
