@@ -1,5 +1,8 @@
 """The clean-up mission headless: wall time, real-time factor, control-loop cost against bare physics, jitter sweep.
 
+Random scenes (:func:`tasks.cleanup.random_scene`): 200 seeds with 2-8 objects each (the count drawn from
+the seed), the success rate and every failure by reason and seed; and the wall time of a 10-object mission.
+
 The control loop (behaviour-tree ticks, skill state machines, IK, perception, contact checks and the
 physics they drive) is timed alone and divided by the wall time of bare ``mj_step`` over the same
 simulated time: the mission's actuator commands replayed tick by tick on a fresh world, so that the
@@ -19,7 +22,7 @@ import numpy as np
 from benchmarks import Row
 from robot_sim.scene import load_scene
 from robot_sim.world import World
-from tasks.cleanup import DEMONSTRATIONS, SCENE
+from tasks.cleanup import DEMONSTRATIONS, SCENE, random_scene
 from tasks.cleanup.mission import jitter, run_mission
 from ttm.demonstration import load_demonstrations
 
@@ -64,6 +67,31 @@ def _pictures(scene, demos) -> list[str]:
     return [str(p.relative_to(DOCS.parent)) for p in (strip, DOCS / "cleanup.gif")]
 
 
+#: Random scenes of the sweep, and their object counts.
+RANDOM_SEEDS = 200
+RANDOM_OBJECTS = (2, 8)
+
+
+def random_sweep(seeds: range) -> tuple[int, list[tuple[int, int, str]]]:
+    """Missions on random scenes: how many succeeded, and (seed, objects, first real failure or message) of
+    each that did not."""
+    import random
+
+    from robot_sim.reasons import is_wait
+
+    ok, failures = 0, []
+    for seed in seeds:
+        n = random.Random(seed).randint(*RANDOM_OBJECTS)
+        rs = random_scene(seed, objects=n)
+        result = run_mission(rs.scene, rs.demonstrations)
+        if result.success:
+            ok += 1
+            continue
+        real = [a.reason for a in result.attempts if a.status == "failure" and not is_wait(a.reason)]
+        failures.append((seed, n, real[0] if real else result.message))
+    return ok, failures
+
+
 def run(quick: bool) -> list[Row]:
     scene, demos = load_scene(SCENE), load_demonstrations(DEMONSTRATIONS)
     repeats = 1 if quick else 3
@@ -88,6 +116,19 @@ def run(quick: bool) -> list[Row]:
         Row(f"jittered missions (+-1 cm, {len(seeds)} seeds)", f"{succeeded}/{len(seeds)} succeeded", "all", succeeded == len(seeds)),
         Row("mission outcome", "success" if mission.success else f"FAILED: {mission.message}", "success", mission.success),
     ]
+    seeds = range(10 if quick else RANDOM_SEEDS)
+    ok, failures = random_sweep(seeds)
+    rows.append(Row(f"random scenes, {RANDOM_OBJECTS[0]}-{RANDOM_OBJECTS[1]} objects ({len(seeds)} seeds)",
+                    f"{ok}/{len(seeds)} ({100 * ok / len(seeds):.0f}%)", ">= 98%", ok >= 0.98 * len(seeds)))
+    by_reason: dict[str, list[str]] = {}
+    for seed, n, reason in failures:
+        by_reason.setdefault(reason.split(";")[0][:60], []).append(f"{seed}({n})")
+    for reason, where in sorted(by_reason.items(), key=lambda kv: -len(kv[1])):
+        rows.append(Row(f"  failed: {reason}", f"{len(where)}: seeds {' '.join(where)}", "", None))
+    ten = random_scene(0, objects=10)
+    big = min((run_mission(ten.scene, ten.demonstrations) for _ in range(repeats)), key=lambda r: r.wall_time_s)
+    rows.append(Row("10-object random mission (seed 0) wall time", f"{big.wall_time_s:.2f} s ({'success' if big.success else 'failed'})",
+                    "< 10 s", big.wall_time_s < 10))
     if not quick:
         rows.append(Row("pictures", ", ".join(_pictures(scene, demos)), "", None))
     return rows

@@ -49,7 +49,6 @@ def test_default_mission_clears_the_milk_when_the_cereal_bars_are_hidden(default
     assert state["violations"] == [] and state["z0"] is not None
     lifts = [e for e in result.events if e.action == "lift rusk"]
     assert [e.status for e in lifts] == ["success"]  # never even tried while the milk lay on it
-    assert result.wall_time_s < 10
 
 
 def test_synthetic_demonstrations_alone_plan_the_demonstrated_order_and_deadlock():
