@@ -45,8 +45,8 @@ MAX_PAYLOAD = 3.0
 APPROACH_HEIGHT = 0.10
 APPROACH_CLEARANCE = 0.025
 #: The lift raises the grasp by at least this much (m), and the object's bottom at least
-#: :data:`LIFT_CLEARANCE` above the highest obstacle nearby.
-LIFT_HEIGHT = 0.15
+#: :data:`LIFT_CLEARANCE` above ``clear_z``; the carry that follows rises as high as its way needs.
+LIFT_HEIGHT = 0.05
 LIFT_CLEARANCE = 0.03
 
 

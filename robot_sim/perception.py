@@ -36,6 +36,7 @@ class Observation:
         yaw: its rotation about z (rad), only when visible; 0 for a cylinder (it looks the same at every yaw).
         size: its full extents (x, y, z), only when visible (a cylinder: diameter, diameter, height).
         shape: ``box`` or ``cylinder``, only when visible.
+        rotation: its full orientation (3 x 3), only when visible (a pose estimator's 6-D pose).
     """
 
     name: str
@@ -45,6 +46,7 @@ class Observation:
     yaw: float | None = None
     size: np.ndarray | None = None
     shape: str | None = None
+    rotation: np.ndarray | None = None
 
 
 def _face_samples(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -195,4 +197,5 @@ class HeadCamera:
             yaw=0.0 if shape == "cylinder" else math.atan2(rot[1, 0], rot[0, 0]),
             size=2 * (np.array([size[0], size[0], size[1]]) if shape == "cylinder" else size.copy()),
             shape=shape,
+            rotation=rot.copy(),
         )

@@ -101,13 +101,13 @@ class Robot:
         box bottom or with what it dropped there (:mod:`robot_sim.container`)."""
         obs = self.look(name)
         if obs.visible:
-            centre, yaw, size, shape = obs.position, obs.yaw, obs.size, obs.shape
+            centre, rot, size, shape = obs.position, obs.rotation, obs.size, obs.shape
         elif released is not None:
             centre, yaw, size, shape = released
+            c, s = np.cos(yaw), np.sin(yaw)
+            rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         else:
             return False
-        c, s = np.cos(yaw), np.sin(yaw)
-        rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         box = self.world.scene.box
         inside = {n: True for n in self.dropped if n != name}
         inside[name] = container.within_walls(box, container.footprint(np.asarray(centre), rot, np.asarray(size), shape))

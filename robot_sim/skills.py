@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import enum
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -51,6 +52,11 @@ RELEASE_OPENING = 0.02
 SPOT_STEP = 0.01
 SPOT_MARGIN = 0.025
 SPOT_GAP = 0.02
+#: An object put on what was dropped before needs this share of its footprint on tops level (within
+#: :data:`PILE_LEVEL`, m) with the highest one under it.
+MIN_SUPPORT, PILE_LEVEL = 0.6, 0.01
+#: How many places in the box a drop tries (best first, this far apart, m) before it fails ``unreachable``.
+DROP_CANDIDATES, SPOT_SPREAD = 8, 0.04
 #: Within this distance (m) of the end of a move the arm counts as arrived, horizontally and vertically;
 #: a grasp ends within :data:`GRASP_Z_TOLERANCE` in height (the pads of a thin object's grasp are a few
 #: millimetres above the table); a via-point counts as passed within :data:`VIA_TOLERANCE`.
@@ -240,15 +246,15 @@ class Locate(Skill):
 
 
 def plan_lift(robot: Robot, obs: Observation) -> grasping.GraspPlan:
-    """The grasp of a seen object, lifting it clear of the objects around it (via-point above them).
+    """The grasp of a seen object, lifting it off its support (a carry that follows rises above what lies
+    on its way).
 
     Of the directions the fingers may close along, the one whose palm stays clear of the neighbours'
     tops (or, when none does, the one with the lowest neighbour under the palm) is taken, the object's
     y side first."""
-    clear_z = robot.obstacle_top(obs.position, exclude=obs.name)
     options = []
     for k in range(len(grasping.grip_directions(obs.size, obs.yaw))):
-        plan = grasping.plan(obs.position, obs.size, obs.yaw, clear_z, direction=k)
+        plan = grasping.plan(obs.position, obs.size, obs.yaw, direction=k)
         palm_bottom = plan.grasp[2] + grasping.PALM_ABOVE_SITE
         under = robot.top_under(grasping.palm_rectangle(plan.grasp, plan.yaw), exclude=obs.name)
         options.append((max(0.0, under - palm_bottom), k, plan))
@@ -335,15 +341,23 @@ class Lift(Skill):
             self._succeed()
 
 
-def drop_target(robot: Robot, grip: Grasp, gripper_yaw: float) -> tuple[tuple[np.ndarray, np.ndarray, float], np.ndarray, float]:
-    """Where to release a held object in the box: its footprint there, the grip-site position of the
-    release and the gripper yaw.
+@dataclass(frozen=True)
+class DropTarget:
+    """Where a held object goes in the box: ``footprint`` (centre xy, half extents xy, top z when it lies
+    there), the grip-site position of the ``release`` and the gripper ``yaw`` there."""
 
-    The gripper turns by the least angle that aligns the object with the box's walls. The spot is the
-    lowest free place on a grid of :data:`SPOT_STEP` inside the walls (keeping :data:`SPOT_MARGIN` from
-    them): on the box bottom while there is room, else on the lowest of what was dropped before, the spot
-    nearest to the box's corner closest to the robot first (so that the box fills from one corner).
-    The footprint is (centre, half extents, top height).
+    footprint: tuple[np.ndarray, np.ndarray, float]
+    release: np.ndarray
+    yaw: float
+
+
+def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DROP_CANDIDATES) -> list[DropTarget]:
+    """The best places to release a held object in the box, best first, at least :data:`SPOT_SPREAD` apart.
+
+    The gripper turns by the least angle that aligns the object with the box's walls. A place is a point
+    of a grid of :data:`SPOT_STEP` inside the walls (keeping :data:`SPOT_MARGIN` from them); lower is
+    better (the box bottom while there is room, else the lowest of what was dropped before), then nearer
+    to the box's corner closest to the robot (so that the box fills from one corner).
     """
     box, table = robot.world.scene.box, robot.world.scene.table
     centre = np.asarray(box.centre)
@@ -363,20 +377,40 @@ def drop_target(robot: Robot, grip: Grasp, gripper_yaw: float) -> tuple[tuple[np
     corner = min(corners, key=lambda c: float(np.linalg.norm(c - base)))
     axes = [np.linspace(-r, r, max(1, int(2 * r / SPOT_STEP) + 1)) for r in room]
     floor0 = table.height + box.wall
-    best = None
+    ranked = []
     for dx in axes[0]:
         for dy in axes[1]:
             c = centre + [dx, dy]
-            under = [top for pc, ph, top in robot.placed if np.all(np.abs(pc - c) < ph + half)]
-            floor = max(under, default=floor0)
-            key = (round(floor, 2), float(np.linalg.norm(c - corner)))
-            if best is None or key < best[0]:
-                best = (key, c, floor)
-    _, spot, floor = best
-    # the fingers go down into the box as far as the palm clears the rim, and no further than the pile
-    release_z = max(floor + RELEASE_GAP + grip.depth, table.height + box.height + RIM_CLEARANCE - grasping.PALM_ABOVE_SITE)
-    footprint = (spot, half + SPOT_GAP / 2, release_z - grip.depth + grip.height)
-    return footprint, np.array([spot[0], spot[1], release_z]), float(yaw)
+            under = [(top, np.prod(np.clip(np.minimum(pc + ph, c + half) - np.maximum(pc - ph, c - half), 0, None)))
+                     for pc, ph, top in robot.placed]
+            under = [(top, area) for top, area in under if area > 0]
+            floor = max((top for top, _ in under), default=floor0)
+            if under and sum(a for t, a in under if t > floor - PILE_LEVEL) < MIN_SUPPORT * np.prod(2 * half):
+                continue  # it would lie on an edge and tip over
+            ranked.append(((round(floor, 2), float(np.linalg.norm(c - corner))), c, floor))
+    ranked.sort(key=lambda r: r[0])
+    targets: list[DropTarget] = []
+    for _, spot, floor in ranked:
+        if any(np.linalg.norm(spot - t.release[:2]) < SPOT_SPREAD for t in targets):
+            continue
+        # the fingers go down into the box as far as the palm clears the rim, and no further than the pile
+        release_z = max(floor + RELEASE_GAP + grip.depth, table.height + box.height + RIM_CLEARANCE - grasping.PALM_ABOVE_SITE)
+        targets.append(DropTarget((spot, half + SPOT_GAP / 2, release_z - grip.depth + grip.height), np.array([spot[0], spot[1], release_z]), float(yaw)))
+        if len(targets) == count:
+            break
+    return targets
+
+
+def plan_drop(robot: Robot, hand: str, q0: np.ndarray, start: np.ndarray, grip: Grasp, gripper_yaw: float):
+    """The first of :func:`drop_targets` that the arm reaches from posture ``q0`` (grip site at ``start``),
+    with its via-points and the reach; None when it reaches none."""
+    arm = robot.arms[hand]
+    for target in drop_targets(robot, grip, gripper_yaw):
+        path = carry_path(robot, start, target.release, grip.depth, grip.object)
+        answer = reach(robot.model, arm.scratch, arm.arm, [(p, top_down(target.yaw)) for p in path], q0)
+        if answer.reachable:
+            return target, path, answer
+    return None
 
 
 def clear_height(robot: Robot, start: np.ndarray, end: np.ndarray, depth: float, exclude: str) -> float:
@@ -432,13 +466,15 @@ class Drop(Skill):
             self._lost()
             return
         pos, rot = arm.commanded_pose()
+        self.rot = rot
         self.grip = self.robot.held[self.hand]
-        self.footprint, self.release, self.yaw = drop_target(self.robot, self.grip, math.atan2(-rot[0, 1], rot[1, 1]))
-        self.rot = top_down(self.yaw)
-        self.path = carry_path(self.robot, pos, self.release, self.grip.depth, self.object)
-        if not self._reachable(*[(p, self.rot) for p in self.path]):
+        planned = plan_drop(self.robot, self.hand, arm.q, pos, self.grip, math.atan2(-rot[0, 1], rot[1, 1]))
+        if planned is None:
             self._halt(UNREACHABLE)
             return
+        target, self.path, _ = planned
+        self.footprint, self.release, self.yaw = target.footprint, target.release, target.yaw
+        self.rot = top_down(self.yaw)
         self._go("carry", self.path, "lower", last_speed=SPEED_LOWER)
 
     def _lost(self) -> None:
@@ -485,9 +521,15 @@ class Drop(Skill):
     cause = ""
 
     def _halt(self, reason: str) -> None:
-        """A failure while the object is held puts it back first (unless halted from outside)."""
+        """A failure while the object is held puts it back first (unless halted from outside); when putting
+        it back fails too, the hand lets it go where it is, so that the arm is free."""
+        if self.cause and self.robot.holder(self.object) == self.hand:
+            self.robot.held.pop(self.hand)
+            self.robot.arms[self.hand].set_opening(self.grip.width + RELEASE_OPENING)
+            super()._halt(self.cause)
+            return
         if reason == CANCELLED or self.cause or self.hand is None or self.robot.holder(self.object) != self.hand:
-            super()._halt(reason)
+            super()._halt(self.cause or reason)
             return
         self.cause = reason
         self.timeout = self._in_total() + RECOVERY_TIMEOUT

@@ -28,7 +28,6 @@ from bt_nodes import ArmChoice, HandSlot, TreeBuildError
 from robot_sim import grasp as grasping
 from robot_sim import reasons
 from robot_sim import skills as sim_skills
-from robot_sim.control import top_down
 from robot_sim.reach import reach
 from robot_sim.robot import Robot
 from ttm.demonstration import split_action
@@ -142,12 +141,10 @@ class ArmChooser:
             cost = pick.cost
             if drops:
                 grip = sim_skills.Grasp(obj, plan.depth, plan.height, plan.grasp, tuple(obs.size), obs.shape, float(obs.yaw - plan.yaw), plan.width)
-                _, release, yaw = sim_skills.drop_target(robot, grip, plan.yaw)
-                carry = sim_skills.carry_path(robot, plan.lifted, release, plan.depth, obj)
-                place = reach(robot.model, arm.scratch, arm.arm, [(p, top_down(yaw)) for p in carry], pick.q)
-                if not place.reachable:
+                planned = sim_skills.plan_drop(robot, side, pick.q, plan.lifted, grip, plan.yaw)
+                if planned is None:
                     continue
-                cost += place.cost
+                cost += planned[2].cost
             costs.append((cost, side))
         if not costs:
             return ArmChoice((), reasons.UNREACHABLE_BY_EITHER_ARM)
