@@ -43,11 +43,16 @@ class Reach:
 
 
 def reach(model: mujoco.MjModel, scratch: mujoco.MjData, arm: ArmIndex, poses: typing.Iterable[Pose], q0: np.ndarray | None = None) -> Reach:
-    """Whether ``arm`` reaches every pose of ``poses`` in turn, starting from ``q0`` (default: its ready posture)."""
+    """Whether ``arm`` reaches every pose of ``poses`` in turn, starting from ``q0`` (default: its ready posture).
+
+    A pose the IK does not reach from the posture of the pose before is tried again from the ready posture
+    (the differential IK's local minima depend on where it starts)."""
     q = arm.rest if q0 is None else q0
     travel = 0.0
     for pos, rot in poses:
         result = ik.solve(model, scratch, arm, q, pos, rot)
+        if not result.converged() and q is not arm.rest:  # a local minimum of the start: from the ready posture
+            result = ik.solve(model, scratch, arm, arm.rest, pos, rot)
         if not result.converged():
             return Reach(arm.side, False, float("inf"), result.q)
         travel += float(np.linalg.norm(result.q - q))
