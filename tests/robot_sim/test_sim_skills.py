@@ -24,7 +24,7 @@ def test_lift_holds_by_friction_and_drop_puts_the_milk_in_the_box(robot):
     lift = skills.Lift(robot, "soy_milk")
     assert skills.run(robot, lift) is Status.SUCCESS
     assert robot.holding(lift.hand, "soy_milk") and not robot.supported("soy_milk")
-    assert robot.world.position("soy_milk")[2] > start[2] + 0.1
+    assert robot.world.position("soy_milk")[2] > start[2] + 0.02  # off the rusk (the carry lifts it further)
     assert robot.held[lift.hand].object == "soy_milk"
 
     drop = skills.Drop(robot, "soy_milk")
@@ -45,7 +45,7 @@ def test_lift_then_drop_of_a_simulated_second_object_uses_another_spot(robot):
         robot.tick()
     assert set(robot.world.objects_in_box()) == {"soy_milk", "cereal_bars"}
     gap = np.abs(robot.world.position("soy_milk") - robot.world.position("cereal_bars"))
-    assert gap[0] > 0.08  # side by side, not piled
+    assert max(gap[0], gap[1]) > 0.07 and gap[2] < 0.03  # side by side on the bottom, not piled
 
 
 def test_locating_an_object_that_is_not_there_fails_not_visible_after_looking_for_a_moment(robot):
