@@ -8,7 +8,7 @@ import time
 from benchmarks import Row
 from ttm.allen import relate_recursive, relation_matrix
 from ttm.demonstration import Demonstration, Segment, split_action
-from ttm.inference import infer
+from ttm.inference import explain, infer
 from ttm.model import TemporalTaskModel
 
 
@@ -85,13 +85,17 @@ def run(quick: bool = False) -> list[Row]:
     single = (time.perf_counter() - t0) / (n // 5)
     rows.append(Row(f"update() with {n} demos x 40 segments", f"{batched:.2f} s", "10,000 < 2 s" if n == 10_000 else "", batched < 2 if n == 10_000 else None))
     rows.append(Row("add() one at a time, per demonstration", f"{single * 1e6:.0f} us ({single * 1e4:.1f} s per 10k)"))
-    # (c) infer at 20, 100 and 300 actions
+    # (c) infer and explain at 20, 100 and 300 actions (explain runs inference, then reads the trace)
+    targets = {100: 0.005, 300: 0.025}
     for n_actions in (20, 100, 300):
         model = TemporalTaskModel()
         model.update(_task_demos(rng, n_actions, 30))
-        t = _best(lambda: infer(model), 3 if n_actions < 300 else 1)
-        target = n_actions == 100
-        rows.append(Row(f"infer, {len(model.actions)} actions", f"{t * 1e3:.1f} ms", "<= 50 ms" if target else "", (t <= 0.05) if target else None))
+        t = _best(lambda: infer(model), 5)
+        target = targets.get(n_actions)
+        rows.append(Row(f"infer, {len(model.actions)} actions", f"{t * 1e3:.1f} ms",
+                        f"<= {target * 1e3:.0f} ms" if target else "", (t <= target) if target else None))
+        a, b = sorted(model.actions)[:2]
+        rows.append(Row(f"explain, {len(model.actions)} actions", f"{_best(lambda: explain(model, a, b), 5) * 1e3:.1f} ms"))
     return rows
 
 

@@ -44,7 +44,8 @@ from ttm.errors import InputError
 from ttm.model import ModelArrays, TemporalTaskModel
 from ttm.structure import FixedRelation, Subtask, TaskStructure, subtask_kind
 from ttm.trace import (
-    FixedRelations, InferenceTrace, Network, Pair, Precedences, SubtaskOrder, Subtasks, Threads, explanation,
+    ComponentTrace, FixedRelations, InferenceTrace, Network, Pair, Precedences, SubtaskOrder, Subtasks, Threads,
+    explanation,
 )
 
 B, M, MB = Relation.BEFORE.index, Relation.MEETS.index, Relation.MET_BY.index
@@ -109,17 +110,24 @@ def remove_contradictions(arrays: ModelArrays, params: InferenceParams = Inferen
     )
     order = sorted(np.flatnonzero(keep), key=lambda i: a.actions[i])
     names = tuple(a.actions[i] for i in order)
-    ix = np.ix_(order, order)
-    f, together = a.frequencies[ix], a.together[ix]
+    if order == list(range(len(a.actions))):  # already in name order (a model's components are)
+        f, together, first = a.frequencies.view(), a.together.view(), a.first_before.astype(float)
+    else:
+        ix = np.ix_(order, order)
+        f, together, first = a.frequencies[ix], a.together[ix], a.first_before[ix].astype(float)
     prec = f[:, :, B] + f[:, :, M]
     both = prec + prec.T
     minority = np.divide(np.minimum(prec, prec.T), both, out=np.zeros_like(both), where=both > 0)
     total = f.sum(axis=2)
     # Dividing by the positive ``together`` keeps the order of a pair's relations, so the predominant
-    # concurrent relation is found on the frequencies and only its share is divided.
-    concurrency = f[:, :, _CONCURRENT]
+    # concurrent relation (the first of the largest, as argmax) is found on the frequencies, and only for
+    # the pairs observed concurrent at all (the others would take the first relation at share 0).
+    most = np.maximum.reduce([f[:, :, r] for r in _CONCURRENT])
+    best = np.full(most.shape, _CONCURRENT[0])
+    ci, cj = np.nonzero(most > 0)
+    best[ci, cj] = _CONCURRENT[np.argmax(f[ci, cj][:, _CONCURRENT], axis=1)]
     shown = together > 0
-    concurrent_share = np.divide(concurrency.max(axis=2), together, out=np.zeros_like(together), where=shown)
+    concurrent_share = np.divide(most, together, out=np.zeros_like(together), where=shown)
     mostly = (both > 0) & (both >= p.precedence_share * total) & ~(concurrent_share > p.dominance)
     return Precedences(
         actions=names,
@@ -128,11 +136,11 @@ def remove_contradictions(arrays: ModelArrays, params: InferenceParams = Inferen
         forbidden=a.forbidden,
         frequencies=f,
         together=together,
-        first_before=a.first_before[ix].astype(float),
+        first_before=first,
         precedes=prec,
         precedence_share=np.divide(prec, total, out=np.zeros_like(total), where=total > 0),
         meets_share=np.divide(f[:, :, M], together, out=np.zeros_like(together), where=shown),
-        concurrent=_CONCURRENT[np.argmax(concurrency, axis=2)],
+        concurrent=best,
         concurrent_share=concurrent_share,
         mostly=mostly,
         removed=mostly & (minority >= p.contradiction),
@@ -213,20 +221,18 @@ def order_subtasks(pre: Precedences, subtasks: Subtasks, params: InferenceParams
     and the subtasks are sequenced in the most often demonstrated order that respects the result.
     """
     members = subtasks.members
-    n, s = len(pre.actions), len(members)
     counts = Counter(i for m in members for i in m)
-    own = np.zeros((s, n))
-    for k, m in enumerate(members):
-        own[k, [i for i in m if counts[i] == 1]] = 1.0
+    own = [sorted(i for i in m if counts[i] == 1) for m in members]
     before = ~pre.removed & (pre.precedence_share > params.dominance) & (pre.precedes > pre.precedes.T)
-    has_own = own.any(axis=1)
-    bad = own @ (~before).astype(float) @ own.T
+    has_own = np.array([bool(o) for o in own], dtype=bool)
+    bad = _block_sums((~before).astype(np.int64), own)
     order = has_own[:, None] & has_own[None, :] & (bad == 0)
     np.fill_diagonal(order, False)
     strength = _order_strength(pre, members)
     order, closure = _acyclic(order, strength)
     reduced = order & ~((order.astype(int) @ closure.astype(int)) > 0)  # no edge implied by a longer path
-    return SubtaskOrder(order, reduced, _demonstrated_order(pre, members, order, strength))
+    score = (strength - strength.T).sum(axis=1)
+    return SubtaskOrder(order, reduced, score, _demonstrated_order([(pre, members, order, score, range(len(members)))])[1])
 
 
 # -------------------------------------------------------------------------------------------- chaining
@@ -249,16 +255,23 @@ def infer(model: TemporalTaskModel | ModelArrays, params: InferenceParams | None
 def infer_with_trace(
     model: TemporalTaskModel | ModelArrays, params: InferenceParams | None = None, **overrides: float
 ) -> tuple[TaskStructure, InferenceTrace]:
-    """:func:`infer`, and the :class:`InferenceTrace` of every step's result (for :func:`explain`)."""
+    """:func:`infer`, and the :class:`InferenceTrace` of every step's result (for :func:`explain`).
+
+    A model runs the five steps once per group of actions shown together (its :meth:`components`), so
+    memory and time follow those groups; a snapshot (:class:`ModelArrays`) runs them once over it all.
+    """
     p = _params(params, overrides)
-    arrays = model.arrays() if isinstance(model, TemporalTaskModel) else model
-    pre = remove_contradictions(arrays, p)
-    threads = execution_threads(pre, p)
-    fixed = fix_concurrency(pre, threads, p)
-    subtasks = split_subtasks(threads, fixed)
-    order = order_subtasks(pre, subtasks, p)
-    structure = _structure(pre, fixed, subtasks, order)
-    return structure, InferenceTrace(p, pre, threads, fixed, subtasks, order, structure)
+    blocks = model.components() if isinstance(model, TemporalTaskModel) else (model,)
+    parts = []
+    for arrays in blocks:
+        pre = remove_contradictions(arrays, p)
+        threads = execution_threads(pre, p)
+        fixed = fix_concurrency(pre, threads, p)
+        subtasks = split_subtasks(threads, fixed)
+        parts.append(ComponentTrace(pre, threads, fixed, subtasks, order_subtasks(pre, subtasks, p)))
+    position = {a: k for k, a in enumerate(model.actions)}
+    structure = _structure(parts, position)
+    return structure, InferenceTrace(p, tuple(parts), structure)
 
 
 def explain(source: InferenceTrace | TemporalTaskModel | ModelArrays, a: str, b: str, **params: float) -> str:
@@ -377,21 +390,52 @@ def _split(comp: set[int], threads: list[list[int]], fixed: Mapping[Pair, Relati
 
 
 def _order_strength(pre: Precedences, members: tuple[frozenset[int], ...]) -> np.ndarray:
-    """How often (unweighted count of demonstrations) subtask a came first, relative to b."""
+    """How often (unweighted count of demonstrations) subtask a came first, relative to b, per action pair.
+
+    A matrix product, as before inference became step functions: its rounding breaks exact ties of the
+    demonstrated order, so the same product keeps the structures of earlier versions bit for bit.
+    """
     own = np.zeros((len(members), len(pre.actions)))
     for k, m in enumerate(members):
         own[k, list(m)] = 1.0 / len(m)
     return own @ pre.first_before @ own.T
 
 
-def _demonstrated_order(pre: Precedences, members, order: np.ndarray, strength: np.ndarray) -> tuple[int, ...]:
-    """A topological order of the precedence, preferring the order most often demonstrated."""
-    score = (strength - strength.T).sum(axis=1)
-    g = nx.DiGraph()
-    g.add_nodes_from(range(len(members)))
-    g.add_edges_from(zip(*np.nonzero(order)))
-    key = {k: (-score[k], min(pre.actions[i] for i in members[k])) for k in g.nodes}
-    return tuple(nx.lexicographical_topological_sort(g, key=lambda k: key[k]))
+def _block_sums(x: np.ndarray, groups: list[list[int]]) -> np.ndarray:
+    """(g, g) integer sums of ``x`` over the rows of group a and the columns of group b (exact; no BLAS,
+    whose threads only cost time on matrices this small)."""
+    out = np.zeros((len(groups), len(groups)), dtype=x.dtype)
+    full = [k for k, g in enumerate(groups) if g]
+    if full:
+        idx = np.concatenate([groups[k] for k in full])
+        starts = np.cumsum([0] + [len(groups[k]) for k in full[:-1]])
+        rows = np.add.reduceat(x[idx], starts, axis=0)
+        out[np.ix_(full, full)] = np.add.reduceat(rows[:, idx], starts, axis=1)
+    return out
+
+
+def _demonstrated_order(parts) -> tuple[list[tuple[int, int]], tuple[int, ...]]:
+    """A topological order of the precedence, preferring the order most often demonstrated.
+
+    Args:
+        parts: ``(precedences, members, before, score, rank)`` per component; subtasks are numbered
+            across them by ``rank`` (the first action of their component of fixed relations: the order
+            of one run over all actions), which ties in the order most often demonstrated follow.
+
+    Returns:
+        ``(component, subtask)`` for every subtask in that numbering, and the order as indices into it.
+    """
+    nodes, key, g = [], {}, nx.DiGraph()
+    for c, (*_, rank) in enumerate(parts):
+        nodes += [(rank[k], (c, k)) for k in range(len(rank))]
+    nodes.sort(key=lambda e: e[0])  # stable: the split parts of a component stay in their order
+    number = {ck: x for x, (_, ck) in enumerate(nodes)}
+    g.add_nodes_from(range(len(nodes)))
+    for c, (pre, members, before, score, _) in enumerate(parts):
+        for k, m in enumerate(members):
+            key[number[c, k]] = (-score[k], min(pre.actions[i] for i in m))
+        g.add_edges_from((number[c, a], number[c, b]) for a, b in zip(*np.nonzero(before)))
+    return [ck for _, ck in nodes], tuple(nx.lexicographical_topological_sort(g, key=lambda x: key[x]))
 
 
 def _closure(order: np.ndarray) -> np.ndarray:
@@ -425,34 +469,59 @@ def _acyclic(order: np.ndarray, strength: np.ndarray) -> tuple[np.ndarray, np.nd
 # -------------------------------------------------------------------------------------------- result
 
 
-def _structure(pre: Precedences, fixed: FixedRelations, subtasks: Subtasks, order: SubtaskOrder) -> TaskStructure:
-    if not pre.actions:
-        return TaskStructure(subtasks=(), left_out=pre.left_out)
-    members = subtasks.members
-    ids = {k: f"S{pos + 1}" for pos, k in enumerate(order.sequence)}
-    names = _unique_names([_name(pre, members[k], members) for k in order.sequence])
-    by_component: dict[int, list[tuple[Pair, Relation]]] = {}
-    for (i, j), r in fixed.network.fixed.items():
-        by_component.setdefault(fixed.network.component[i], []).append(((i, j), r))
-    subtask_list = []
-    for k, name in zip(order.sequence, names):
-        m = members[k]
-        candidates = by_component.get(fixed.network.component[next(iter(m))], ())
-        rels = sorted(
-            (FixedRelation(pre.actions[i], r, pre.actions[j]).basic() for (i, j), r in candidates if i in m and j in m),
-            key=lambda f: (f.source, f.target),
+def _structure(parts: list[ComponentTrace], position: Mapping[str, int]) -> TaskStructure:
+    """The task structure of all components: subtasks numbered in the most often demonstrated order."""
+    left_out = tuple(sorted((x for c in parts for x in c.precedences.left_out), key=lambda x: position[x[0]]))
+    if not any(c.precedences.actions for c in parts):
+        return TaskStructure(subtasks=(), left_out=left_out)
+    if len(parts) == 1:  # step 5 has sequenced them already
+        numbering, sequence = [(0, k) for k in range(len(parts[0].subtasks.members))], parts[0].order.sequence
+    else:
+        ranks = []
+        for c in parts:
+            label, first = c.fixed.network.component, {}
+            for i, k in enumerate(label):
+                first.setdefault(k, c.precedences.actions[i])  # actions are sorted: the first is the least
+            ranks.append([first[label[min(m)]] for m in c.subtasks.members])
+        numbering, sequence = _demonstrated_order(
+            [(c.precedences, c.subtasks.members, c.order.before, c.order.score, rank) for c, rank in zip(parts, ranks)]
         )
-        named = sorted((tuple(pre.actions[i] for i in t) for t in subtasks.threads[k]), key=lambda t: (-len(t), t))
-        subtask_list.append(Subtask(
-            ids[k], name, tuple(sorted(pre.actions[i] for i in m)), tuple(named), subtask_kind(len(named)), tuple(rels),
-        ))
-    precedence = tuple(sorted((ids[a], ids[b]) for a, b in zip(*np.nonzero(order.reduced))))
-    return TaskStructure(tuple(subtask_list), precedence, pre.left_out, pre.removed_pairs())
+    ids = {numbering[x]: f"S{pos + 1}" for pos, x in enumerate(sequence)}
+    counts = [Counter(i for m in c.subtasks.members for i in m) for c in parts]
+    names = _unique_names([_name(parts[c].precedences, parts[c].subtasks.members[k], counts[c])
+                           for c, k in (numbering[x] for x in sequence)])
+    relations = [_relations_by_component(c) for c in parts]
+    subtasks = [_subtask(parts[c], k, ids[c, k], name, relations[c])
+                for (c, k), name in zip((numbering[x] for x in sequence), names)]
+    precedence = tuple(sorted(
+        (ids[c, a], ids[c, b]) for c, part in enumerate(parts) for a, b in zip(*np.nonzero(part.order.reduced))
+    ))
+    removed = tuple(sorted(pair for c in parts for pair in c.precedences.removed_pairs())) if len(parts) > 1 else (
+        parts[0].precedences.removed_pairs())  # one part's pairs are sorted already
+    return TaskStructure(tuple(subtasks), precedence, left_out, removed)
 
 
-def _name(pre: Precedences, m: frozenset[int], members: tuple[frozenset[int], ...]) -> str:
-    shared = {i for other in members if other is not m for i in other}
-    own = [i for i in m if i not in shared] or list(m)
+def _relations_by_component(part: ComponentTrace) -> dict[int, list[tuple[Pair, Relation]]]:
+    """The fixed relations of each component of fixed relations (a subtask's lie in one)."""
+    out: dict[int, list[tuple[Pair, Relation]]] = {}
+    for (i, j), r in part.fixed.network.fixed.items():
+        out.setdefault(part.fixed.network.component[i], []).append(((i, j), r))
+    return out
+
+
+def _subtask(part: ComponentTrace, k: int, sid: str, name: str, relations: dict[int, list]) -> Subtask:
+    pre, m = part.precedences, part.subtasks.members[k]
+    rels = sorted(
+        (FixedRelation(pre.actions[i], r, pre.actions[j]).basic()
+         for (i, j), r in relations.get(part.fixed.network.component[min(m)], ()) if i in m and j in m),
+        key=lambda f: (f.source, f.target),
+    )
+    named = sorted((tuple(pre.actions[i] for i in t) for t in part.subtasks.threads[k]), key=lambda t: (-len(t), t))
+    return Subtask(sid, name, tuple(sorted(pre.actions[i] for i in m)), tuple(named), subtask_kind(len(named)), tuple(rels))
+
+
+def _name(pre: Precedences, m: frozenset[int], counts: Counter[int]) -> str:
+    own = [i for i in m if counts[i] == 1] or list(m)
     objects = Counter(pre.objects[i] for i in own if pre.objects[i])
     if objects:
         return min(objects, key=lambda o: (-objects[o], o))

@@ -15,11 +15,12 @@ import json
 import math
 import pathlib
 from dataclasses import dataclass
-from typing import Any, Iterable
+from typing import Any, Iterable, Iterator
 
 import numpy as np
 
 from ttm.allen import DEFAULT_MARGIN, INVERSE_INDEX, RELATIONS, Relation, parse_relation, relate_arrays
+from ttm.counts import SparseCounts
 from ttm.demonstration import Demonstration
 from ttm.errors import InputError
 from ttm.files import read_json, write_atomic
@@ -27,8 +28,12 @@ from ttm.files import read_json, write_atomic
 MODEL_FORMAT = "ttm-model/1"
 WEIGHT_QUANTUM = 1e-6
 """Frequencies are integers in units of this weight; a demonstration's weight is rounded to it."""
+MAX_ACTIONS = 1 << 24
+"""A model holds at most this many distinct actions (pair keys are int64)."""
 
 _N = len(RELATIONS)
+_SAME, _OTHER_FIRST = np.array([0]), np.array([1, 0])
+"""``flip`` of :func:`_add_pairs` for together (symmetric) and first_before (which of the pair came first)."""
 
 
 class ModelError(InputError):
@@ -60,6 +65,11 @@ class ModelArrays:
 class TemporalTaskModel:
     """An incrementally learned, weighted temporal task model.
 
+    Storage is sparse (:class:`~ttm.counts.SparseCounts`): one entry per action pair observed together
+    and per relation observed between them, so memory and file size follow what the demonstrations show,
+    not the square of the vocabulary. Inference runs per group of actions that were ever shown together
+    (:meth:`components`).
+
     Args:
         margin: the soft Allen margin in seconds used to relate segments (default 0.33 s).
 
@@ -76,12 +86,16 @@ class TemporalTaskModel:
         self.margin = float(margin)
         self._names: list[str] = []
         self._index: dict[str, int] = {}
-        self._freq = np.zeros((0, 0, _N), dtype=np.int64)
-        self._together = np.zeros((0, 0), dtype=np.int64)
-        self._first = np.zeros((0, 0), dtype=np.int64)
+        # Keys: an action id; a pair (lo, hi) of ids as lo * MAX_ACTIONS + hi; a pair's relation of lo to
+        # hi as pair * 13 + relation; which of a pair came first as pair * 2 + (0: lo, 1: hi).
+        self._support = SparseCounts()
+        self._together = SparseCounts()
+        self._freq = SparseCounts()
+        self._first = SparseCounts()
         self._total = 0
         self._count = 0
         self._forbidden: set[tuple[str, int, str]] = set()
+        self._snapshot: tuple[ModelArrays, ...] | None = None
 
     # ---------------------------------------------------------------------------------------- reading
 
@@ -103,6 +117,11 @@ class TemporalTaskModel:
         """The ``(a, relation, b)`` frequencies frozen at zero by :meth:`forbid` (one per pair, as given)."""
         return frozenset((a, RELATIONS[r], b) for a, r, b in self._forbidden)
 
+    @property
+    def nbytes(self) -> int:
+        """The memory the counts hold (it grows with the pairs and relations observed)."""
+        return sum(c.nbytes for c in (self._support, self._together, self._freq, self._first))
+
     def _id(self, action: str) -> int:
         try:
             return self._index[action]
@@ -111,25 +130,72 @@ class TemporalTaskModel:
 
     def frequencies(self, a: str, b: str) -> dict[Relation, float]:
         """The weighted frequency of every relation observed from action ``a`` to action ``b``."""
-        row = self._freq[self._id(a), self._id(b)]
+        ia, ib = self._id(a), self._id(b)
+        if ia == ib:
+            return {r: 0.0 for r in RELATIONS}
+        row = self._freq.get(_pair(min(ia, ib), max(ia, ib)) * _N + np.arange(_N))
+        if ia > ib:
+            row = row[INVERSE_INDEX]
         return {r: float(row[i]) * WEIGHT_QUANTUM for i, r in enumerate(RELATIONS)}
 
     def support(self, action: str) -> float:
         """The summed weight of the demonstrations that show ``action``."""
-        i = self._id(action)
-        return float(self._together[i, i]) * WEIGHT_QUANTUM
+        return float(self._support.get([self._id(action)])[0]) * WEIGHT_QUANTUM
 
     def arrays(self) -> ModelArrays:
-        """A snapshot for inference (copies: later updates do not change it)."""
-        n = len(self._names)
-        return ModelArrays(
-            actions=tuple(self._names),
-            frequencies=self._freq[:n, :n].astype(float) * WEIGHT_QUANTUM,
-            together=self._together[:n, :n].astype(float) * WEIGHT_QUANTUM,
-            first_before=self._first[:n, :n].copy(),
-            total_weight=self.total_weight,
-            forbidden=self.forbidden,
-        )
+        """A dense snapshot over all actions, in order of first appearance (read-only; later updates do
+        not change it). It takes (actions², 13) floats: for a large vocabulary use :meth:`components`."""
+        ids = np.arange(len(self._names))
+        return self._dense(ids, [c.items() for c in (self._together, self._freq, self._first)])
+
+    def components(self) -> tuple[ModelArrays, ...]:
+        """One dense snapshot per group of actions linked by being shown together (read-only; cached
+        until the model changes); no relation, order or subtask of inference crosses two of them.
+
+        Components come in the order of their first action by name, and hold their actions sorted.
+        """
+        if self._snapshot is None:
+            n = len(self._names)
+            pairs, _ = self._together.items()
+            label = _components(n, pairs // MAX_ACTIONS, pairs % MAX_ACTIONS)
+            by_name = np.array(sorted(range(n), key=self._names.__getitem__), dtype=np.int64)
+            _, first, inverse = np.unique(label[by_name], return_index=True, return_inverse=True)
+            comp = np.empty(n, dtype=np.int64)  # components numbered in the order of their first name
+            comp[by_name] = np.argsort(np.argsort(first))[inverse]
+            members = by_name[np.argsort(comp[by_name], kind="stable")]
+            ids = np.split(members, np.cumsum(np.bincount(comp, minlength=len(first)))[:-1]) if n else []
+            # Each counter's entries, grouped by the component of their pair (one pass, not one per component).
+            grouped = []
+            for counts, per in ((self._together, 1), (self._freq, _N), (self._first, 2)):
+                keys, values = counts.items()
+                at = comp[keys // per // MAX_ACTIONS] if len(keys) else np.zeros(0, np.int64)
+                order = np.argsort(at, kind="stable")
+                bounds = np.searchsorted(at[order], np.arange(len(ids) + 1))
+                grouped.append([(keys[order[a:b]], values[order[a:b]]) for a, b in zip(bounds[:-1], bounds[1:])])
+            self._snapshot = tuple(self._dense(g, [grouped[0][k], grouped[1][k], grouped[2][k]]) for k, g in enumerate(ids))
+        return self._snapshot
+
+    def _dense(self, ids: np.ndarray, entries: list[tuple[np.ndarray, np.ndarray]]) -> ModelArrays:
+        """The snapshot over actions ``ids`` from the (keys, totals) of together, frequencies and first
+        (entries of other actions are ignored)."""
+        n = len(ids)
+        local = np.full(len(self._names), -1, dtype=np.int64)
+        local[ids] = np.arange(n)
+        freq, together, first = np.zeros((n, n, _N)), np.zeros((n, n)), np.zeros((n, n), dtype=np.int64)
+        together[np.arange(n), np.arange(n)] = self._support.get(ids).astype(float) * WEIGHT_QUANTUM
+        (tk, tv), (fk, fv), (ok_, ov) = entries
+        lo, hi, ok = _local_pair(tk, local)
+        together[lo, hi] = together[hi, lo] = tv[ok].astype(float) * WEIGHT_QUANTUM
+        lo, hi, ok = _local_pair(fk // _N, local)
+        r = fk[ok] % _N
+        freq[lo, hi, r] = freq[hi, lo, INVERSE_INDEX[r]] = fv[ok].astype(float) * WEIGHT_QUANTUM
+        lo, hi, ok = _local_pair(ok_ // 2, local)
+        hi_first = (ok_[ok] % 2).astype(bool)
+        first[np.where(hi_first, hi, lo), np.where(hi_first, lo, hi)] = ov[ok]
+        for a in (freq, together, first):
+            a.flags.writeable = False
+        names = tuple(self._names[i] for i in ids)
+        return ModelArrays(names, freq, together, first, self.total_weight, self.forbidden)
 
     # ---------------------------------------------------------------------------------------- updating
 
@@ -138,17 +204,11 @@ class TemporalTaskModel:
         for a in actions:
             i = self._index.get(a)
             if i is None:
+                if len(self._names) >= MAX_ACTIONS:
+                    raise ModelError(f"a model holds at most {MAX_ACTIONS} actions; {a!r} is one more")
                 i = self._index[a] = len(self._names)
                 self._names.append(a)
             ids.append(i)
-        n = len(self._names)
-        if n > self._freq.shape[0]:  # grow by doubling: amortised O(1) per new action
-            cap = max(8, 2 * self._freq.shape[0], n)
-            old = self._freq.shape[0]
-            for name in ("_freq", "_together", "_first"):
-                grown = np.zeros((cap, cap) + getattr(self, name).shape[2:], dtype=np.int64)
-                grown[:old, :old] = getattr(self, name)
-                setattr(self, name, grown)
         return np.asarray(ids, dtype=np.int64)
 
     def add(self, demo: Demonstration, weight: float | None = None) -> None:
@@ -177,27 +237,25 @@ class TemporalTaskModel:
         ids = self._ids(s.action for s in segments)
         starts = np.fromiter((s.start for s in segments), float, len(segments))
         ends = np.fromiter((s.end for s in segments), float, len(segments))
-        n = len(self._names)
         offsets = np.concatenate([[0], np.cumsum(sizes)])
-        # Chunks bound the memory of the pairwise arrays (about 2 million pairs at a time).
-        pairs_so_far = np.cumsum(sizes * (sizes - 1) // 2)
-        chunk_start = 0
-        while chunk_start < len(demos):
-            done = pairs_so_far[chunk_start - 1] if chunk_start else 0
-            stop = max(chunk_start + 1, int(np.searchsorted(pairs_so_far, done + 2_000_000)))
-            self._count_pairs(ids, starts, ends, units, offsets, sizes, range(chunk_start, min(stop, len(demos))))
-            chunk_start = stop
+        for chunk in _chunks(sizes):
+            self._count_pairs(ids, starts, ends, units, offsets, sizes, chunk)
+        # Each action a demonstration shows, with its first start: support, together and first_before.
         demo_of = np.repeat(np.arange(len(demos)), sizes)
-        presence = np.zeros((len(demos), n))
-        presence[demo_of, ids] = 1.0
-        # Float sums of integers below 2**53 are exact, so the result does not depend on the order.
-        self._together[:n, :n] += np.rint((presence * units[:, None]).T @ presence).astype(np.int64)
-        first = np.full((len(demos), n), np.inf)
-        np.minimum.at(first, (demo_of, ids), starts)
-        step = max(1, 4_000_000 // max(1, n * n))
-        for k in range(0, len(demos), step):
-            f = first[k:k + step]
-            self._first[:n, :n] += ((f[:, :, None] < f[:, None, :]) & np.isfinite(f)[:, None, :]).sum(axis=0)
+        order = np.lexsort((starts, ids, demo_of))
+        d, i, t = demo_of[order], ids[order], starts[order]
+        head = np.concatenate([[True], (d[1:] != d[:-1]) | (i[1:] != i[:-1])]) if len(d) else np.zeros(0, bool)
+        d, i, t = d[head], i[head], t[head]
+        self._support.add(i, units[d])
+        shown = np.bincount(d, minlength=len(demos))
+        shown_at = np.concatenate([[0], np.cumsum(shown)])
+        for chunk in _chunks(shown):
+            x, y = _pairs_of(shown, shown_at, chunk)
+            lo, hi = i[x], i[y]  # ids ascend within a demonstration: lo < hi
+            _add_pairs(self._together, lo, hi, np.zeros(len(lo), np.int64), 1, units[d[x]], _SAME)
+            ordered = t[x] != t[y]  # which came first, 0: lo, 1: hi (a tie counts for neither)
+            _add_pairs(self._first, lo[ordered], hi[ordered], (t[y] < t[x])[ordered].astype(np.int64), 2,
+                       np.ones(int(ordered.sum()), dtype=np.int64), _OTHER_FIRST)
         self._total += int(units.sum())
         self._count += len(demos)
         self._apply_forbidden()
@@ -211,16 +269,13 @@ class TemporalTaskModel:
             raise ModelError(f"demonstration {demo.name!r}: weight must be a finite number >= 0, got {w!r}") from None
 
     def _count_pairs(self, ids, starts, ends, units, offsets, sizes, demos: range) -> None:
-        pairs = [_upper_pairs(int(sizes[k])) for k in demos]
-        i = np.concatenate([p[0] + offsets[k] for p, k in zip(pairs, demos)])
-        j = np.concatenate([p[1] + offsets[k] for p, k in zip(pairs, demos)])
-        w = np.repeat(units[demos.start:demos.stop], [p[0].size for p in pairs])
-        keep = ids[i] != ids[j]
-        i, j, w = i[keep], j[keep], w[keep]
+        i, j = _pairs_of(sizes, offsets, demos)
+        w = units[np.repeat(np.arange(demos.start, demos.stop), sizes[demos.start:demos.stop] * (sizes[demos.start:demos.stop] - 1) // 2)]
+        a, b = ids[i], ids[j]
+        keep = a != b
+        i, j, a, b, w = i[keep], j[keep], a[keep], b[keep], w[keep]
         rel = relate_arrays(starts[i], ends[i], starts[j], ends[j], self.margin)
-        cap = self._freq.shape[0]
-        flat = np.concatenate([(ids[i] * cap + ids[j]) * _N + rel, (ids[j] * cap + ids[i]) * _N + INVERSE_INDEX[rel]])
-        np.add.at(self._freq.reshape(-1), flat, np.concatenate([w, w]))
+        _add_pairs(self._freq, a, b, rel, _N, w, INVERSE_INDEX)
 
     def forbid(self, a: str, relation: Relation | str, b: str) -> None:
         """Freeze the frequency of ``a relation b`` at zero for good, and the contrary edge's inverse.
@@ -241,29 +296,48 @@ class TemporalTaskModel:
         self._apply_forbidden()
 
     def _apply_forbidden(self) -> None:
-        for a, r, b in self._forbidden:
-            if a in self._index and b in self._index:
-                ia, ib = self._index[a], self._index[b]
-                self._freq[ia, ib, r] = 0
-                self._freq[ib, ia, INVERSE_INDEX[r]] = 0
+        self._snapshot = None
+        keys = [
+            _pair(min(ia, ib), max(ia, ib)) * _N + (r if ia < ib else int(INVERSE_INDEX[r]))
+            for a, r, b in self._forbidden if a in self._index and b in self._index
+            for ia, ib in [(self._index[a], self._index[b])]
+        ]
+        if keys:
+            keys = np.unique(np.array(keys, dtype=np.int64))
+            self._freq.set(keys, np.zeros(len(keys), dtype=np.int64))
 
     def copy(self) -> "TemporalTaskModel":
         """An independent copy."""
         other = TemporalTaskModel(self.margin)
         other._names, other._index = list(self._names), dict(self._index)
-        other._freq, other._together, other._first = self._freq.copy(), self._together.copy(), self._first.copy()
+        for name in ("_support", "_together", "_freq", "_first"):
+            setattr(other, name, getattr(self, name).copy())
         other._total, other._count, other._forbidden = self._total, self._count, set(self._forbidden)
         return other
 
     # ---------------------------------------------------------------------------------------- comparing
 
     def _canonical(self) -> tuple:
-        n = len(self._names)
-        order = np.argsort(np.array(self._names, dtype=object)) if n else np.zeros(0, dtype=np.int64)
-        ix = np.ix_(order, order)
+        rank = np.argsort(np.argsort(np.array(self._names, dtype=object))) if self._names else np.zeros(0, np.int64)
+
+        def named(counts: SparseCounts, per_pair: int, flip) -> tuple:
+            keys, values = counts.items()
+            nz = values != 0
+            keys, values = keys[nz], values[nz]
+            pair, sub = keys // per_pair, keys % per_pair
+            lo, hi = rank[pair // MAX_ACTIONS], rank[pair % MAX_ACTIONS]
+            swap = lo > hi
+            sub = np.where(swap, flip[sub], sub)
+            key = (np.minimum(lo, hi) * MAX_ACTIONS + np.maximum(lo, hi)) * per_pair + sub
+            order = np.argsort(key)
+            return key[order].tobytes(), values[order].tobytes()
+
+        ids, support = self._support.items()
         return (
             self.margin, self._total, self._count, frozenset(self._forbidden), tuple(sorted(self._names)),
-            self._freq[:n, :n][ix].tobytes(), self._together[:n, :n][ix].tobytes(), self._first[:n, :n][ix].tobytes(),
+            tuple(sorted((self._names[i], int(v)) for i, v in zip(ids, support) if v)),
+            named(self._together, 1, np.zeros(1, np.int64)), named(self._freq, _N, INVERSE_INDEX),
+            named(self._first, 2, np.array([1, 0])),
         )
 
     def __eq__(self, other: object) -> bool:
@@ -278,29 +352,34 @@ class TemporalTaskModel:
     # ---------------------------------------------------------------------------------------- files
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``ttm-model/1`` document: one edge per unordered pair (``from`` < ``to``); the contrary edge
-        holds the inverses and is not written."""
-        names = sorted(self._names)
+        """The ``ttm-model/1`` document: one edge per pair shown together (``from`` < ``to``); the
+        contrary edge holds the inverses and is not written."""
+        keys, together = self._together.items()
+        shown = together != 0
+        keys, together = keys[shown], together[shown]
+        lo, hi = keys // MAX_ACTIONS, keys % MAX_ACTIONS
+        names = np.array(self._names, dtype=object)
+        flip = names[lo] > names[hi] if len(keys) else np.zeros(0, bool)
+        first_lo, first_hi = self._first.get(keys * 2), self._first.get(keys * 2 + 1)
         edges = []
-        for x, a in enumerate(names):
-            ia = self._index[a]
-            for b in names[x + 1:]:
-                ib = self._index[b]
-                if self._together[ia, ib] == 0:
-                    continue
-                row = self._freq[ia, ib]
-                edges.append({
-                    "from": a, "to": b,
-                    "together": float(self._together[ia, ib]) * WEIGHT_QUANTUM,
-                    "first_before": [int(self._first[ia, ib]), int(self._first[ib, ia])],
-                    "frequencies": {RELATIONS[r].value: float(row[r]) * WEIGHT_QUANTUM for r in np.flatnonzero(row)},
-                })
+        for k in sorted(range(len(keys)), key=lambda k: (names[hi[k]], names[lo[k]]) if flip[k] else (names[lo[k]], names[hi[k]])):
+            row = self._freq.get(keys[k] * _N + np.arange(_N))
+            firsts = [int(first_lo[k]), int(first_hi[k])]
+            a, b = names[lo[k]], names[hi[k]]
+            if flip[k]:
+                a, b, row, firsts = b, a, row[INVERSE_INDEX], firsts[::-1]
+            edges.append({
+                "from": a, "to": b,
+                "together": float(together[k]) * WEIGHT_QUANTUM,
+                "first_before": firsts,
+                "frequencies": {RELATIONS[r].value: float(row[r]) * WEIGHT_QUANTUM for r in np.flatnonzero(row)},
+            })
         return {
             "format": MODEL_FORMAT,
             "margin": self.margin,
             "demonstrations": self._count,
             "total_weight": self.total_weight,
-            "actions": [{"name": a, "support": self.support(a)} for a in names],
+            "actions": [{"name": a, "support": self.support(a)} for a in sorted(self._names)],
             "edges": edges,
             "forbidden": [
                 {"from": a, "relation": RELATIONS[r].value, "to": b} for a, r, b in sorted(self._forbidden)
@@ -323,16 +402,17 @@ class TemporalTaskModel:
             got = d.get("format") if isinstance(d, dict) else type(d).__name__
             raise ModelError(f"{where}not a {MODEL_FORMAT} document (format: {got!r})")
         item = "the document"
+        entries: dict[SparseCounts, list[tuple[int, int]]] = {}
         try:
             model = cls(_field(d, "margin", float))
+            put = lambda counts, key, value: entries.setdefault(counts, []).append((key, value))  # noqa: E731
             actions = _field(d, "actions", list)
             for k, a in enumerate(actions):
                 item = f"action {k}"
                 name = _field(a, "name", str)
                 if name in model._index:
                     raise ValueError(f"{name!r} is listed twice")
-                i = model._ids([name])[0]
-                model._together[i, i] = _units(_field(a, "support", float))
+                put(model._support, int(model._ids([name])[0]), _units(_field(a, "support", float)))
             seen = set()
             for k, e in enumerate(_field(d, "edges", list)):
                 item = f"edge {k}"
@@ -342,14 +422,19 @@ class TemporalTaskModel:
                 if ia == ib or frozenset((a, b)) in seen:
                     raise ValueError("an edge joins two different actions, once per pair")
                 seen.add(frozenset((a, b)))
-                model._together[ia, ib] = model._together[ib, ia] = _units(_field(e, "together", float))
+                pair, up = _pair(min(ia, ib), max(ia, ib)), ia < ib
+                put(model._together, pair, _units(_field(e, "together", float)))
                 first = _field(e, "first_before", list)
                 if len(first) != 2 or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in first):
                     raise ValueError(f"'first_before' must be two counts >= 0, got {first!r}")
-                model._first[ia, ib], model._first[ib, ia] = first
+                put(model._first, pair * 2, first[0] if up else first[1])
+                put(model._first, pair * 2 + 1, first[1] if up else first[0])
+                relations = {}
                 for name, value in _field(e, "frequencies", dict).items():
                     r = parse_relation(name).index
-                    model._freq[ia, ib, r] = model._freq[ib, ia, INVERSE_INDEX[r]] = _units(value)
+                    relations[r if up else int(INVERSE_INDEX[r])] = _units(value)
+                for r, units in relations.items():
+                    put(model._freq, pair * _N + r, units)
             for k, f in enumerate(d.get("forbidden", [])):
                 item = f"forbidden rule {k}"
                 model._forbidden.add((_field(f, "from", str), parse_relation(_field(f, "relation", str)).index, _field(f, "to", str)))
@@ -361,6 +446,9 @@ class TemporalTaskModel:
         except (ModelError, KeyError, TypeError, ValueError) as e:
             message = e.args[0] if isinstance(e, KeyError) else e
             raise ModelError(f"{where}{item}: {message}") from None
+        for counts, kv in entries.items():
+            keys, values = np.array(kv, dtype=np.int64).reshape(-1, 2).T
+            counts.add(keys, values)
         model._apply_forbidden()
         return model
 
@@ -373,6 +461,80 @@ class TemporalTaskModel:
         """
         data = read_json(path, "model", ModelError)
         return cls.from_dict(data, str(path))
+
+
+def _pair(lo, hi):
+    """The key of the action pair ``lo < hi`` (ids)."""
+    return np.asarray(lo, dtype=np.int64) * MAX_ACTIONS + hi
+
+
+def _add_pairs(counts: SparseCounts, a: np.ndarray, b: np.ndarray, sub: np.ndarray, per: int, values: np.ndarray,
+               flip: np.ndarray) -> None:
+    """Add ``values`` to the entries ``(pair(min(a, b), max(a, b)) * per + sub)``, where ``flip[sub]`` is
+    ``sub`` seen from the other action of the pair (a relation's inverse).
+
+    When the pairs of this batch's actions fit a small dense array they are summed there first (exact
+    integer sums either way; far fewer entries to merge).
+    """
+    if not len(a):
+        return
+    present = np.zeros(int(max(a.max(), b.max())) + 1, dtype=bool)
+    present[a] = present[b] = True
+    ids = np.flatnonzero(present)
+    k = len(ids)
+    if k * k * per <= max(1 << 22, 4 * len(a)):
+        local = np.cumsum(present) - 1  # an id's position among the batch's ids (order kept)
+        dense = np.zeros(k * k * per, dtype=np.int64)
+        np.add.at(dense, (local[a] * k + local[b]) * per + sub, values)
+        dense = dense.reshape(k, k, per)
+        lo, hi = np.triu_indices(k, 1)
+        both = dense[lo, hi] + dense[hi, lo][:, flip]  # (pairs, per), seen from the lower id
+        pair, sub = np.nonzero(both)
+        counts.add(_pair(ids[lo[pair]], ids[hi[pair]]) * per + sub, both[pair, sub])
+    else:
+        up = a < b
+        counts.add(_pair(np.minimum(a, b), np.maximum(a, b)) * per + np.where(up, sub, flip[sub]), values)
+
+
+def _local_pair(pair: np.ndarray, local: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The local indices of the pairs whose both actions ``local`` maps (>= 0), and which pairs those are."""
+    lo, hi = local[pair // MAX_ACTIONS], local[pair % MAX_ACTIONS]
+    ok = (lo >= 0) & (hi >= 0)
+    return lo[ok], hi[ok], ok
+
+
+def _components(n: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """The connected-component label (its smallest id) of each of ``n`` nodes joined by edges lo-hi."""
+    label = np.arange(n)
+    while True:
+        low = np.minimum(label[lo], label[hi])
+        new = label.copy()
+        np.minimum.at(new, lo, low)
+        np.minimum.at(new, hi, low)
+        new = new[new]  # pointer jumping: follow labels to their roots
+        if np.array_equal(new, label):
+            return label
+        label = new
+
+
+def _chunks(sizes: np.ndarray) -> Iterator[range]:
+    """Consecutive demonstrations whose pairs number about 2 million at a time (bounded memory)."""
+    pairs_so_far = np.cumsum(sizes * (sizes - 1) // 2)
+    start = 0
+    while start < len(sizes):
+        done = pairs_so_far[start - 1] if start else 0
+        stop = max(start + 1, int(np.searchsorted(pairs_so_far, done + 2_000_000)))
+        yield range(start, min(stop, len(sizes)))
+        start = stop
+
+
+def _pairs_of(sizes: np.ndarray, offsets: np.ndarray, demos: range) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs x < y of the items of each demonstration in ``demos`` (items from ``offsets``)."""
+    pairs = [_upper_pairs(int(sizes[k])) for k in demos]
+    if not pairs:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    return (np.concatenate([p[0] + offsets[k] for p, k in zip(pairs, demos)]),
+            np.concatenate([p[1] + offsets[k] for p, k in zip(pairs, demos)]))
 
 
 @functools.lru_cache(maxsize=256)

@@ -3,9 +3,10 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from ttm.allen import Relation
 from ttm.structure import FixedRelation, TaskStructure
 from ttm.trace import InferenceTrace
 
@@ -67,28 +68,49 @@ def structure_dot(structure: TaskStructure) -> str:
     return "\n".join(out) + "\n"
 
 
+@dataclass(frozen=True)
+class _Steps:
+    """What steps 1-3 did over all components, by action name (steps 4-5 are the structure)."""
+
+    actions: tuple[str, ...]
+    precedence_pairs: int
+    removed: tuple[tuple[str, str], ...]
+    threads: tuple[tuple[str, ...], ...]
+    meets: tuple[FixedRelation, ...]
+    concurrency: tuple[FixedRelation, ...]
+    discarded: tuple[FixedRelation, ...]
+
+    @classmethod
+    def of(cls, trace: InferenceTrace) -> "_Steps":
+        actions, threads, meets, concurrency, discarded, pairs = [], [], [], [], [], 0
+        for c in trace.components:
+            name, chained = c.precedences.actions, c.threads.network.fixed
+            actions += name
+            pairs += int(np.triu(c.precedences.mostly | c.precedences.mostly.T, 1).sum())
+            heads = [i for i in range(len(name)) if i not in c.threads.predecessor]
+            threads += [tuple(name[i] for i in c.threads.thread(h)) for h in heads]
+            for (i, j), r in c.fixed.network.fixed.items():
+                (meets if (i, j) in chained else concurrency).append(FixedRelation(name[i], r, name[j]).basic())
+            discarded += [FixedRelation(name[i], r, name[j]) for i, r, j in c.fixed.discarded]
+        by_pair = lambda f: (f.source, f.target)  # noqa: E731
+        return cls(tuple(sorted(actions)), pairs, trace.structure.removed_precedences, tuple(sorted(threads)),
+                   tuple(sorted(meets, key=by_pair)), tuple(sorted(concurrency, key=by_pair)), tuple(discarded))
+
+
 def steps_text(trace: InferenceTrace) -> str:
     """One block per inference step (the paper's Fig. 2): what each step removed, chained, fixed,
     grouped and ordered."""
-    pre, net, s = trace.precedences, trace.fixed.network, trace.structure
-    name, chained = pre.actions, trace.threads.network.fixed
-    removed = pre.removed_pairs()
-    lines = [f"step 1, contradictory precedences removed: {len(removed)} of "
-             f"{int(np.triu(pre.mostly | pre.mostly.T, 1).sum())} pairs observed mostly as precedence"]
-    lines += [f"  {a} / {b}" for a, b in removed]
-    heads = sorted(i for i in range(len(name)) if i not in trace.threads.predecessor)
-    chains = [trace.threads.thread(h) for h in heads]
-    long = [c for c in chains if len(c) > 1]
-    lines.append(f"step 2, execution threads: {len(long)} chains of meets, {len(chains) - len(long)} single actions")
-    lines += ["  " + " -> ".join(name[i] for i in c) for c in long]
-    concurrent = sorted(
-        (FixedRelation(name[i], r, name[j]).basic() for (i, j), r in net.fixed.items() if (i, j) not in chained),
-        key=lambda f: (f.source, f.target),
-    )
-    lines.append(f"step 3, concurrency fixed: {len(concurrent)}, discarded as contradicting earlier fixes: "
-                 f"{len(trace.fixed.discarded)}")
-    lines += [f"  {f.source} {f.relation.value} {f.target}" for f in concurrent]
-    lines += [f"  discarded: {name[i]} {r.value} {name[j]}" for i, r, j in trace.fixed.discarded]
+    st, s = _Steps.of(trace), trace.structure
+    lines = [f"step 1, contradictory precedences removed: {len(st.removed)} of {st.precedence_pairs} pairs "
+             "observed mostly as precedence"]
+    lines += [f"  {a} / {b}" for a, b in st.removed]
+    long = [t for t in st.threads if len(t) > 1]
+    lines.append(f"step 2, execution threads: {len(long)} chains of meets, {len(st.threads) - len(long)} single actions")
+    lines += ["  " + " -> ".join(t) for t in long]
+    lines.append(f"step 3, concurrency fixed: {len(st.concurrency)}, discarded as contradicting earlier fixes: "
+                 f"{len(st.discarded)}")
+    lines += [f"  {f.source} {f.relation.value} {f.target}" for f in st.concurrency]
+    lines += [f"  discarded: {f.source} {f.relation.value} {f.target}" for f in st.discarded]
     lines.append(f"step 4, subtasks: {len(s.subtasks)}")
     for t in s.subtasks:
         lines.append(f"  {t.id} {t.name} ({t.kind}): " + " | ".join(" -> ".join(th) for th in t.threads))
@@ -103,46 +125,39 @@ def steps_text(trace: InferenceTrace) -> str:
 
 def steps_dot(trace: InferenceTrace) -> str:
     """DOT: one cluster per inference step, left to right, drawn as in the paper's Fig. 2."""
-    pre, net, s = trace.precedences, trace.fixed.network, trace.structure
-    name = pre.actions
+    st, s = _Steps.of(trace), trace.structure
     out = ["digraph inference_steps {", "  rankdir=LR; compound=true; node [shape=box, style=rounded];"]
 
     def node(step: str, action: str) -> str:
         return quote(f"{step}:{action}")
 
+    def edge(step: str, f: FixedRelation, style: str) -> str:
+        return f"{node(step, f.source)} -> {node(step, f.target)} [label={quote(f.relation.value)}, {style}];"
+
     def cluster(step: str, label: str, body: list[str]) -> None:
         out.append(f"  subgraph cluster_{step} {{")
         out.append(f"    label={quote(label)};")
-        out.extend("    " + line for line in body)
+        out.extend("    " + line for line in body or [f"{step}_none [label=none, shape=plaintext];"])
         out.append("  }")
 
-    removed = pre.removed_pairs()
-    body = [f"{node('s1', x)} [label={quote(x)}];" for x in sorted({x for pair in removed for x in pair})]
-    body += [f"{node('s1', a)} -> {node('s1', b)} [dir=none, style=dashed, color=red, label=removed];" for a, b in removed]
-    cluster("s1", f"1 contradictory precedences removed ({len(removed)})", body or ["s1_none [label=none, shape=plaintext];"])
-    body = [f"{node('s2', x)} [label={quote(x)}];" for x in name]
-    for (i, j), r in sorted(trace.threads.network.fixed.items()):
-        f = FixedRelation(name[i], r, name[j]).basic()
-        body.append(f"{node('s2', f.source)} -> {node('s2', f.target)} [label=meets];")
+    body = [f"{node('s1', x)} [label={quote(x)}];" for x in sorted({x for pair in st.removed for x in pair})]
+    body += [f"{node('s1', a)} -> {node('s1', b)} [dir=none, style=dashed, color=red, label=removed];" for a, b in st.removed]
+    cluster("s1", f"1 contradictory precedences removed ({len(st.removed)})", body)
+    body = [f"{node('s2', x)} [label={quote(x)}];" for x in st.actions] + [edge("s2", f, "style=solid") for f in st.meets]
     cluster("s2", "2 execution threads", body)
-    body = [f"{node('s3', x)} [label={quote(x)}];" for x in name]
-    for (i, j), r in sorted(net.fixed.items()):
-        f = FixedRelation(name[i], r, name[j]).basic()
-        style = "solid" if f.relation is Relation.MEETS else "dashed"
-        body.append(f"{node('s3', f.source)} -> {node('s3', f.target)} [label={quote(f.relation.value)}, style={style}];")
-    body += [f"{node('s3', name[i])} -> {node('s3', name[j])} [label={quote('not ' + r.value)}, style=dotted, color=grey];"
-             for i, r, j in trace.fixed.discarded]
-    cluster("s3", "3 concurrency fixed", body)
+    body = [f"{node('s3', x)} [label={quote(x)}];" for x in st.actions]
+    body += [edge("s3", f, "style=solid") for f in st.meets] + [edge("s3", f, "style=dashed") for f in st.concurrency]
+    body += [edge("s3", f, "style=dotted, color=grey, fontcolor=grey") for f in st.discarded]
+    cluster("s3", "3 concurrency fixed (discarded: grey)", body)
     out.append("  subgraph cluster_s4 {")
     out.append(f"    label={quote(f'4 subtasks ({len(s.subtasks)})')};")
     for t in s.subtasks:
         body = [f"{node('s4' + t.id, x)} [label={quote(x)}];" for x in t.actions]
-        body += [f"{node('s4' + t.id, r.source)} -> {node('s4' + t.id, r.target)} [label={quote(r.relation.value)}];"
-                 for r in t.relations]
+        body += [edge("s4" + t.id, r, "style=solid") for r in t.relations]
         out.append(f"    subgraph cluster_s4_{t.id} {{ label={quote(f'{t.id} {t.name} ({t.kind})')}; {' '.join(body)} }}")
     out.append("  }")
     body = [f"{node('s5', t.id)} [label={quote(f'{t.id} {t.name}')}];" for t in s.subtasks]
     body += [f"{node('s5', a)} -> {node('s5', b)} [label=before, penwidth=2];" for a, b in s.precedence]
-    cluster("s5", "5 order between subtasks", body or ["s5_none [label=none, shape=plaintext];"])
+    cluster("s5", "5 order between subtasks", body)
     out.append("}")
     return "\n".join(out) + "\n"

@@ -23,7 +23,7 @@ Pair = tuple[int, int]
 M = Relation.MEETS.index
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Precedences:
     """Step 1: the model over the supported actions (in name order) and which precedences survive.
 
@@ -69,9 +69,10 @@ class Precedences:
 
     def removed_pairs(self) -> tuple[tuple[str, str], ...]:
         """The action pairs whose precedence was removed, each once (``a`` sorts before ``b``)."""
-        i, j = np.nonzero(np.triu(self.removed, 1))
-        names = np.array(self.actions, dtype=object)
-        return tuple(zip(names[i].tolist(), names[j].tolist()))
+        names, pairs = self.actions, []
+        for i, row in enumerate(self.removed):
+            pairs += [(names[i], names[j]) for j in (np.flatnonzero(row[i + 1:]) + i + 1).tolist()]
+        return tuple(pairs)
 
 
 @dataclass(frozen=True)
@@ -139,36 +140,61 @@ class Subtasks:
     threads: tuple[tuple[tuple[int, ...], ...], ...]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class SubtaskOrder:
     """Step 5: the order between the subtasks of step 4 (indices into :attr:`Subtasks.members`).
 
     Attributes:
         before: (s, s) subtask a before subtask b, cycles (from inconsistent data) broken.
         reduced: its transitive reduction.
+        score: (s,) how many more demonstrations (unweighted, per action) showed each subtask before the
+            others than after them.
         sequence: the subtasks in the most often demonstrated order that respects ``before``.
     """
 
     before: np.ndarray
     reduced: np.ndarray
+    score: np.ndarray
     sequence: tuple[int, ...]
 
     def __post_init__(self) -> None:
-        self.before.flags.writeable = False
-        self.reduced.flags.writeable = False
+        for a in (self.before, self.reduced, self.score):
+            a.flags.writeable = False
 
 
 @dataclass(frozen=True)
-class InferenceTrace:
-    """Every step's result of one inference run, and the structure they give."""
+class ComponentTrace:
+    """The five steps' results over one group of actions shown together (:meth:`~ttm.model.TemporalTaskModel.components`)."""
 
-    params: InferenceParams
     precedences: Precedences
     threads: Threads
     fixed: FixedRelations
     subtasks: Subtasks
     order: SubtaskOrder
+
+
+@dataclass(frozen=True)
+class InferenceTrace:
+    """Every step's result of one inference run, per group of actions shown together, and the structure.
+
+    No relation, order or subtask crosses two components, so each runs the five steps on its own.
+    """
+
+    params: InferenceParams
+    components: tuple[ComponentTrace, ...]
     structure: TaskStructure
+
+    def component_of(self, action: str) -> ComponentTrace | None:
+        """The component whose step 1 kept ``action`` (None for an action left out or unknown)."""
+        for c in self.components:
+            if action in c.precedences.actions:
+                return c
+        return None
+
+    @property
+    def left_out(self) -> dict[str, str]:
+        """Actions below the support threshold, with the reason."""
+        return dict(self.structure.left_out)
 
 
 def explanation(trace: InferenceTrace, a: str, b: str) -> str:
@@ -177,19 +203,22 @@ def explanation(trace: InferenceTrace, a: str, b: str) -> str:
     Raises:
         InputError: for an action the model does not have.
     """
-    pre, structure = trace.precedences, trace.structure
-    left_out = dict(pre.left_out)
+    structure, left_out = trace.structure, trace.left_out
     for name in (a, b):
-        if name not in left_out and name not in pre.actions:
-            known = sorted([*pre.actions, *left_out])
+        if name not in left_out and trace.component_of(name) is None:
+            known = sorted([*(x for c in trace.components for x in c.precedences.actions), *left_out])
             raise InputError(f"unknown action {name!r} (the model has: {', '.join(known)})")
+    forbidden_rules = trace.components[0].precedences.forbidden if trace.components else frozenset()
     rules = sorted(
-        f"{x} {r.value} {y}" for x, r, y in pre.forbidden if (x, y) in ((a, b), (b, a))
+        f"{x} {r.value} {y}" for x, r, y in forbidden_rules if (x, y) in ((a, b), (b, a))
     )
     forbidden = [f"  forbidden: {rule} (its frequency is frozen at 0 by a forbid rule)" for rule in rules]
     if a in left_out or b in left_out:
         return "\n".join([f"{x}: left out, {left_out[x]}" for x in (a, b) if x in left_out] + forbidden) + "\n"
-    p = trace.params
+    part = trace.component_of(a)
+    if part is not trace.component_of(b):
+        return "\n".join([f"{a} -> {b}: never shown together", *forbidden, _step_5(structure, a, b)]) + "\n"
+    p, pre, fixed_relations = trace.params, part.precedences, part.fixed
     i, j = pre.actions.index(a), pre.actions.index(b)
     f, w, prec = pre.frequencies[i, j], pre.together[i, j], pre.precedes
     lines = [f"{a} -> {b}: shown together in demonstrations of weight {w:g}"]
@@ -205,7 +234,7 @@ def explanation(trace: InferenceTrace, a: str, b: str) -> str:
             lines.append(f"  step 1: {counts}; minority {minority:.0%} (threshold {p.contradiction:.0%}): {verdict}")
         else:
             lines.append(f"  step 1: {counts}; not mostly precedence (or predominantly concurrent): no contradiction")
-    fixed = trace.fixed.network.fixed.get((min(i, j), max(i, j)))
+    fixed = fixed_relations.network.fixed.get((min(i, j), max(i, j)))
     if fixed is not None:
         r = fixed if i < j else fixed.inverse
         lines.append(f"  step {2 if r is Relation.MEETS else 3}: fixed {a} {r.value} {b}")
@@ -214,19 +243,23 @@ def explanation(trace: InferenceTrace, a: str, b: str) -> str:
         concurrent = f"{best.value} in {share:.0%}" if share > 0 else "no concurrent relation"
         lines.append(f"  steps 2-3: meets in {pre.meets_share[i, j]:.0%}, {concurrent} of the demonstrations showing "
                      f"both (fixed above {p.dominance:.0%}): nothing fixed")
-        rejected = [r for x, r, y in trace.fixed.discarded if (x, y) == (i, j)]
-        rejected += [r.inverse for x, r, y in trace.fixed.discarded if (x, y) == (j, i)]
+        rejected = [r for x, r, y in fixed_relations.discarded if (x, y) == (i, j)]
+        rejected += [r.inverse for x, r, y in fixed_relations.discarded if (x, y) == (j, i)]
         if rejected:
             lines.append(f"  step 3: {a} {rejected[0].value} {b} was predominant but contradicted relations fixed before")
+    lines.append(_step_5(structure, a, b))
+    return "\n".join(lines) + "\n"
+
+
+def _step_5(structure: TaskStructure, a: str, b: str) -> str:
+    """The line on the subtasks of ``a`` and ``b``: the one they share (step 4), or their order (step 5)."""
     sa, sb = structure.subtask_of(a), structure.subtask_of(b)
     where = lambda ss: "/".join(f"{t.id} {t.name}" for t in ss)  # noqa: E731
     common = [t for t in sa if t in sb]
     if common:
-        lines.append(f"  step 4: both in subtask {where(common)}")
-    else:
-        closure = structure.precedence_graph(closure=True)
-        order = [(x.id, y.id) for x in sa for y in sb if closure.has_edge(x.id, y.id)]
-        order += [(y.id, x.id) for x in sa for y in sb if closure.has_edge(y.id, x.id)]
-        relation = " and ".join(f"{x} before {y}" for x, y in order) or "no order between them"
-        lines.append(f"  step 5: subtasks {where(sa)} and {where(sb)}: {relation}")
-    return "\n".join(lines) + "\n"
+        return f"  step 4: both in subtask {where(common)}"
+    closure = structure.precedence_graph(closure=True)
+    order = [(x.id, y.id) for x in sa for y in sb if closure.has_edge(x.id, y.id)]
+    order += [(y.id, x.id) for x in sa for y in sb if closure.has_edge(y.id, x.id)]
+    relation = " and ".join(f"{x} before {y}" for x, y in order) or "no order between them"
+    return f"  step 5: subtasks {where(sa)} and {where(sb)}: {relation}"

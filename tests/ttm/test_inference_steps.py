@@ -156,7 +156,7 @@ def _hold_with_pours(k):
 
 
 def test_a_four_thread_component_is_split_along_its_hub():
-    trace = infer_with_trace(_hold_with_pours(3))[1]
+    (trace,) = infer_with_trace(_hold_with_pours(3))[1].components
     net = trace.fixed.network
     assert len(set(net.component)) == 1  # one component of fixed relations: hold + three pour threads
     subtasks = split_subtasks(trace.threads, trace.fixed)
@@ -179,7 +179,7 @@ def test_subtasks_with_mixed_precedences():
         demos.append(demo(f"d{k}", right=[(0, 1, "lift a"), (1, 2, "drop a"), (3, 4, "lift b"), (4, 5, "drop b"), *cd]))
     model = TemporalTaskModel()
     model.update(demos)
-    trace = infer_with_trace(model)[1]
+    (trace,) = infer_with_trace(model)[1].components
     order = order_subtasks(trace.precedences, trace.subtasks, P)
     names = trace.precedences.actions
     label = [min(names[i] for i in m).split()[1] for m in trace.subtasks.members]
@@ -199,10 +199,11 @@ def test_infer_chains_the_steps_and_the_trace_holds_them(name):
     model.update(demos)
     structure, trace = infer_with_trace(model)
     assert isinstance(trace, InferenceTrace) and trace.structure == structure == infer(model)
+    (part,) = trace.components  # every demonstration shows every subtask: one component
     pre = remove_contradictions(model.arrays(), P)
     threads = execution_threads(pre, P)
     fixed = fix_concurrency(pre, threads, P)
-    assert fixed == trace.fixed and split_subtasks(threads, fixed) == trace.subtasks
+    assert fixed == part.fixed and split_subtasks(threads, fixed) == part.subtasks
     assert infer(model, InferenceParams(support=0.3)) == infer(model, support=0.3)
     text = steps_text(trace)
     assert [line.split(",")[0] for line in text.splitlines() if line.startswith("step")] == [f"step {k}" for k in range(1, 6)]
