@@ -473,21 +473,22 @@ def _add_pairs(counts: SparseCounts, a: np.ndarray, b: np.ndarray, sub: np.ndarr
     """Add ``values`` to the entries ``(pair(min(a, b), max(a, b)) * per + sub)``, where ``flip[sub]`` is
     ``sub`` seen from the other action of the pair (a relation's inverse).
 
-    When the pairs of this batch's actions fit a small dense array they are summed there first (exact
-    integer sums either way; far fewer entries to merge).
+    A large batch whose actions' pairs fit a dense array no larger than a few times its entries is
+    summed there first (exact integer sums either way; far fewer entries to merge).
     """
     if not len(a):
         return
-    present = np.zeros(int(max(a.max(), b.max())) + 1, dtype=bool)
-    present[a] = present[b] = True
-    ids = np.flatnonzero(present)
-    k = len(ids)
-    if k * k * per <= max(1 << 22, 4 * len(a)):
+    present = np.zeros(int(max(a.max(), b.max())) + 1, dtype=bool) if len(a) >= 4096 else None
+    if present is not None:
+        present[a] = present[b] = True
+    k = int(present.sum()) if present is not None else 0
+    if present is not None and k * k * per <= 4 * len(a):
+        ids = np.flatnonzero(present)
         local = np.cumsum(present) - 1  # an id's position among the batch's ids (order kept)
         dense = np.zeros(k * k * per, dtype=np.int64)
         np.add.at(dense, (local[a] * k + local[b]) * per + sub, values)
         dense = dense.reshape(k, k, per)
-        lo, hi = np.triu_indices(k, 1)
+        lo, hi = _upper_pairs(k)
         both = dense[lo, hi] + dense[hi, lo][:, flip]  # (pairs, per), seen from the lower id
         pair, sub = np.nonzero(both)
         counts.add(_pair(ids[lo[pair]], ids[hi[pair]]) * per + sub, both[pair, sub])

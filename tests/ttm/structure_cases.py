@@ -2,7 +2,11 @@
 
 ``python -m tests.ttm.structure_cases`` rewrites ``fixtures/structures.json`` from the current code; it was
 run once before inference became step functions, so the test compares against that code's outputs. Only
-regenerate it for a deliberate change of results, and say in the commit which cases changed and why.
+regenerate it for a deliberate change of results, and say here and in the commit which cases changed and why.
+
+Deliberate changes since then: ``bimacs_cereals/*`` (the real KIT takes), by step 4's rule for shared
+actions (:func:`ttm.inference.split_subtasks`): the thread ``lift -> pour -> place cuttingboard`` was
+copied into four subtasks as the hub of a split and is now in one. No other case changed.
 """
 
 from __future__ import annotations

@@ -159,7 +159,7 @@ def test_a_four_thread_component_is_split_along_its_hub():
     (trace,) = infer_with_trace(_hold_with_pours(3))[1].components
     net = trace.fixed.network
     assert len(set(net.component)) == 1  # one component of fixed relations: hold + three pour threads
-    subtasks = split_subtasks(trace.threads, trace.fixed)
+    subtasks = split_subtasks(trace.precedences, trace.threads, trace.fixed)
     names = trace.precedences.actions
     got = sorted(sorted(names[i] for i in m) for m in subtasks.members)
     assert got == [sorted(["hold bowl", f"lift p{p}", f"pour p{p}", f"place p{p}"]) for p in range(3)]
@@ -203,7 +203,7 @@ def test_infer_chains_the_steps_and_the_trace_holds_them(name):
     pre = remove_contradictions(model.arrays(), P)
     threads = execution_threads(pre, P)
     fixed = fix_concurrency(pre, threads, P)
-    assert fixed == part.fixed and split_subtasks(threads, fixed) == part.subtasks
+    assert fixed == part.fixed and split_subtasks(pre, threads, fixed) == part.subtasks
     assert infer(model, InferenceParams(support=0.3)) == infer(model, support=0.3)
     text = steps_text(trace)
     assert [line.split(",")[0] for line in text.splitlines() if line.startswith("step")] == [f"step {k}" for k in range(1, 6)]
