@@ -14,21 +14,36 @@ A scene is data (JSON) so that users can write their own. Every error names the 
 
 Sizes are full extents in metres along the object's own x, y, z; ``pose`` is ``[x, y]`` or ``[x, y, yaw_deg]`` on
 the table; ``"on": other`` stacks the object on another one, centred unless ``offset: [dx, dy]`` (in the
-support's frame, with an optional yaw in degrees) says otherwise. Objects are boxes; the robot grasps them across their y extent from above.
+support's frame, with an optional yaw in degrees) says otherwise. ``"shape"`` is ``"box"`` (the default) or
+``"cylinder"``: an upright cylinder whose ``size`` is ``[diameter, diameter, height]``. Yaw may be any angle.
+The robot grasps objects from above, across their y extent (or x, when y is too wide for the gripper).
+:func:`scene_to_dict` writes a scene back as such a document.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
+import functools
 import math
 import os
 import random
 from dataclasses import dataclass
 from typing import Any
+from xml.etree import ElementTree
+
+from robot_sim.jsonfile import Invalid, number, read_json, shown
 
 #: Overlaps smaller than this (metres) are contact, not interpenetration.
 OVERLAP_TOLERANCE = 1e-3
+#: Lengths and positions lie within +-1 km: far beyond a robot's table, and exact in the physics.
+MAX_COORDINATE = 1000.0
+#: Object masses (kg): from 1 g, so that MuJoCo's inertias stay far above its minimum (1e-15), to 100 kg, far
+#: beyond any table-top object; whether an arm can lift one is decided when it tries (``too heavy``).
+MIN_MASS, MAX_MASS = 0.001, 100.0
+#: The smallest extent of an object (m): thinner objects are not solid to MuJoCo's contacts nor to a gripper.
+MIN_SIZE = 0.005
+#: Object shapes the scene format knows.
+SHAPES = ("box", "cylinder")
 #: Names the world uses for its own bodies.
 RESERVED_NAMES = frozenset({"world", "table", "box", "floor"})
 
@@ -39,16 +54,17 @@ class SceneError(ValueError):
 
 @dataclass(frozen=True)
 class SceneObject:
-    """A box-shaped object of the scene.
+    """An object of the scene: a box or an upright cylinder.
 
     Attributes:
         name: unique, used in action names (``lift soy_milk``).
-        size: full extents (x, y, z) in metres, in the object's frame.
+        size: full extents (x, y, z) in metres, in the object's frame (a cylinder: diameter, diameter, height).
         mass: kilograms.
         colour: RGBA in 0..1.
         pose: ``(x, y, yaw_deg)`` on the table, or None when the object lies ``on`` another.
         on: the name of the object it lies on, or None.
         offset: ``(dx, dy, yaw_deg)`` from the support's centre, in the support's frame (only with ``on``).
+        shape: ``box`` or ``cylinder``.
     """
 
     name: str
@@ -58,6 +74,7 @@ class SceneObject:
     pose: tuple[float, float, float] | None = None
     on: str | None = None
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    shape: str = "box"
 
 
 @dataclass(frozen=True)
@@ -89,7 +106,7 @@ class RobotStart:
 
     Attributes:
         base: (x, y) of the torso; the table and objects are in world coordinates.
-        right: 7 joint angles (rad) of the right arm, or None for the ready posture.
+        right: 7 joint angles (rad) of the right arm, or None for the park posture.
         left: the same for the left arm.
     """
 
@@ -185,16 +202,29 @@ def load_scene(path: str | os.PathLike) -> Scene:
         SceneError: for unreadable JSON, missing or wrong fields, an unknown ``on`` target, overlapping objects.
     """
     source = os.fspath(path)
-    try:
-        with open(source, encoding="utf-8") as f:
-            doc = json.load(f)
-    except OSError as e:
-        raise SceneError(f"{source}: cannot read scene: {e.strerror or e}") from None
-    except UnicodeDecodeError as e:
-        raise SceneError(f"{source}: cannot read scene: not UTF-8 text ({e.reason} at byte {e.start})") from None
-    except json.JSONDecodeError as e:
-        raise SceneError(f"{source}: not JSON: {e.msg} at line {e.lineno} column {e.colno}") from None
-    return scene_from_dict(doc, source)
+    return scene_from_dict(read_json(source, "scene", SceneError), source)
+
+
+def scene_to_dict(scene: Scene) -> dict[str, Any]:
+    """The JSON document of ``scene`` (:func:`scene_from_dict` reads it back to an equal scene)."""
+
+    def obj(o: SceneObject) -> dict[str, Any]:
+        d: dict[str, Any] = {"name": o.name, "shape": o.shape, "size": list(o.size), "mass": o.mass, "colour": list(o.colour)}
+        if o.on is None:
+            d["pose"] = list(o.pose or (0.0, 0.0, 0.0))
+        else:
+            d["on"], d["offset"] = o.on, list(o.offset)
+        return d
+
+    t, b, r = scene.table, scene.box, scene.robot
+    robot: dict[str, Any] = {"base": list(r.base)}
+    robot.update({side: list(q) for side, q in (("right", r.right), ("left", r.left)) if q is not None})
+    return {
+        "table": {"centre": list(t.centre), "size": list(t.size), "height": t.height},
+        "box": {"centre": list(b.centre), "inner_size": list(b.inner_size), "height": b.height, "wall": b.wall},
+        "robot": robot,
+        "objects": [obj(o) for o in scene.objects],
+    }
 
 
 def scene_from_dict(doc: Any, source: str = "<scene>") -> Scene:
@@ -243,16 +273,26 @@ def validate(scene: Scene) -> None:
             cur = scene.object(cur.on)
     placed = scene.placements()
     t = scene.table
+    body = _robot_body(scene.robot)
+    if _rects_overlap(body, (t.centre, t.size, 0.0)):
+        raise SceneError(f"{src}: robot: its base {list(scene.robot.base)} puts its body inside the table")
+    _check_joints(scene.robot, src)
     for o in scene.objects:
         if o.on is not None:
             dx, dy, _ = o.offset
             sup = scene.object(o.on)
             if abs(dx) > sup.size[0] / 2 or abs(dy) > sup.size[1] / 2:
                 raise SceneError(f"{src}: object {o.name!r}: its centre is not over {o.on!r} (offset {list(o.offset)})")
-            continue
-        x, y, _ = placed[o.name].position
-        if abs(x - t.centre[0]) > t.size[0] / 2 or abs(y - t.centre[1]) > t.size[1] / 2:
-            raise SceneError(f"{src}: object {o.name!r}: pose ({x:.3f}, {y:.3f}) is off the table")
+        p = placed[o.name]
+        x, y, _ = p.position
+        if _rects_overlap(body, ((x, y), o.size[:2], p.yaw)):
+            raise SceneError(f"{src}: object {o.name!r}: at ({x:.3f}, {y:.3f}) it is inside the robot's body")
+        c, s_ = abs(math.cos(p.yaw)), abs(math.sin(p.yaw))
+        round_ = o.shape == "cylinder"
+        half = (o.size[0] / 2, o.size[1] / 2) if round_ else (o.size[0] / 2 * c + o.size[1] / 2 * s_, o.size[0] / 2 * s_ + o.size[1] / 2 * c)
+        if any(abs((x, y)[i] - t.centre[i]) + half[i] > t.size[i] / 2 + OVERLAP_TOLERANCE for i in range(2)):
+            raise SceneError(f"{src}: object {o.name!r}: pose ({x:.3f}, {y:.3f}) is off the table "
+                             f"(its whole footprint, {2 * half[0]:.3f} x {2 * half[1]:.3f} m, must lie on it)")
     b = scene.box
     if any(abs(b.centre[i] - t.centre[i]) + b.outer_size[i] / 2 > t.size[i] / 2 for i in range(2)):
         raise SceneError(f"{src}: box: it does not stand on the table")
@@ -269,6 +309,42 @@ def validate(scene: Scene) -> None:
                 continue  # one lies above the other
             if _rects_overlap(rects[a.name], rects[b_.name]):
                 raise SceneError(f"{src}: objects {a.name!r} and {b_.name!r} overlap")
+
+
+def _robot_body(robot: RobotStart) -> tuple[tuple[float, float], tuple[float, float], float]:
+    """The rectangle ``((cx, cy), (sx, sy), 0)`` that the robot's torso covers on the floor plan."""
+    (x0, x1), (y0, y1) = _torso()[0]
+    bx, by = robot.base
+    return ((bx + (x0 + x1) / 2, by + (y0 + y1) / 2), (x1 - x0, y1 - y0), 0.0)
+
+
+def _check_joints(robot: RobotStart, src: str) -> None:
+    limits = _torso()[1]
+    for side in ("right", "left"):
+        q = getattr(robot, side)
+        for k, (v, (lo, hi)) in enumerate(zip(q or (), limits[side]), start=1):
+            if not lo <= v <= hi:
+                raise SceneError(f"{src}: robot: {side!r} joint {k} is {v:g} rad, outside its range [{lo:g}, {hi:g}]")
+
+
+@functools.lru_cache(maxsize=1)
+def _torso() -> tuple[tuple[tuple[float, float], tuple[float, float]], dict[str, list[tuple[float, float]]]]:
+    """From the robot's model file (data, read once): the x and y extent of the torso's own geoms around the
+    base, and the range of each arm joint (``r_j1``..``r_j7``, ``l_j1``..)."""
+    from robot_sim.world import ROBOT_XML  # the path only; world imports this module
+
+    root = ElementTree.parse(ROBOT_XML).getroot()
+    torso = next(b for b in root.iter("body") if b.get("name") == "torso")
+    xs, ys = [], []
+    for g in torso.findall("geom"):
+        px, py, _ = (float(v) for v in g.get("pos", "0 0 0").split())
+        size = [float(v) for v in g.get("size", "0").split()]
+        hx, hy = (size[0], size[0]) if g.get("type") == "cylinder" else (size[0], size[1])
+        xs += [px - hx, px + hx]
+        ys += [py - hy, py + hy]
+    ranges = {j.get("name"): tuple(float(v) for v in j.get("range").split()) for j in root.iter("joint") if j.get("name") and j.get("range")}
+    limits = {side: [ranges[f"{side[0]}_j{k}"] for k in range(1, 8)] for side in ("right", "left")}
+    return ((min(xs), max(xs)), (min(ys), max(ys))), limits  # type: ignore[return-value]
 
 
 def _rects_overlap(a, b) -> bool:
@@ -289,21 +365,20 @@ def _rects_overlap(a, b) -> bool:
 
 def _numbers(value: Any, n: int | tuple[int, ...], where: str, positive: bool = False) -> tuple[float, ...]:
     counts = (n,) if isinstance(n, int) else n
-    if (
-        not isinstance(value, list)
-        or len(value) not in counts
-        or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
-    ):
-        raise SceneError(f"{where} must be a list of {' or '.join(map(str, counts))} numbers, got {value!r}")
-    if positive and any(v <= 0 for v in value):
-        raise SceneError(f"{where} must be positive, got {value!r}")
-    return tuple(float(v) for v in value)
+    if not isinstance(value, list) or len(value) not in counts:
+        raise SceneError(f"{where} must be a list of {' or '.join(map(str, counts))} numbers, got {shown(value)}")
+    try:
+        return tuple(number(v, "every value", 0, MAX_COORDINATE, above=True) if positive else
+                     number(v, "every value", -MAX_COORDINATE, MAX_COORDINATE) for v in value)
+    except Invalid as e:
+        raise SceneError(f"{where}: {e}") from None
 
 
 def _number(value: Any, where: str) -> float:
-    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value) or value <= 0:
-        raise SceneError(f"{where} must be a positive number, got {value!r}")
-    return float(value)
+    try:
+        return number(value, "it", 0, MAX_COORDINATE, above=True)
+    except Invalid as e:
+        raise SceneError(f"{where}: {e}") from None
 
 
 def _colour(value: Any, where: str) -> tuple[float, float, float, float]:
@@ -327,14 +402,24 @@ def _object(d: Any, where: str) -> SceneObject:
     if name in RESERVED_NAMES:
         raise SceneError(f"{where}: the name {name!r} is reserved")
     where = f"{where} {name!r}"
-    unknown = set(d) - {"name", "size", "mass", "colour", "color", "pose", "on", "offset"}
+    unknown = set(d) - {"name", "shape", "size", "mass", "colour", "color", "pose", "on", "offset"}
     if unknown:
         raise SceneError(f"{where}: unknown key(s) {', '.join(sorted(unknown))}")
     for key in ("size", "mass"):
         if key not in d:
             raise SceneError(f"{where}: '{key}' is missing")
     size = _numbers(d["size"], 3, f"{where}: 'size'", positive=True)
-    mass = _number(d["mass"], f"{where}: 'mass'")
+    shape = d.get("shape", "box")
+    if shape not in SHAPES:
+        raise SceneError(f"{where}: 'shape' must be one of {', '.join(map(repr, SHAPES))}, got {shape!r}")
+    if shape == "cylinder" and abs(size[0] - size[1]) > 1e-9:
+        raise SceneError(f"{where}: a cylinder's 'size' is [diameter, diameter, height], got {list(size)}")
+    if min(size) < MIN_SIZE:
+        raise SceneError(f"{where}: 'size' {list(size)}: every extent must be at least {MIN_SIZE} m")
+    try:
+        mass = number(d["mass"], "'mass'", MIN_MASS, MAX_MASS)
+    except Invalid as e:
+        raise SceneError(f"{where}: {e} kg") from None
     colour = _colour(d.get("colour", d.get("color", [0.6, 0.6, 0.6])), f"{where}: 'colour'")
     on = d.get("on")
     if on is not None and not isinstance(on, str):
@@ -353,7 +438,7 @@ def _object(d: Any, where: str) -> SceneObject:
         raise SceneError(f"{where}: 'offset' needs 'on'")
     o = _numbers(d.get("offset", [0, 0]), (2, 3), f"{where}: 'offset'")
     offset = (o[0], o[1], o[2] if len(o) == 3 else 0.0)
-    return SceneObject(name=name, size=size, mass=mass, colour=colour, pose=pose, on=on, offset=offset)  # type: ignore[arg-type]
+    return SceneObject(name=name, size=size, mass=mass, colour=colour, pose=pose, on=on, offset=offset, shape=shape)  # type: ignore[arg-type]
 
 
 def _section(d: Any, where: str, keys: tuple[str, ...]) -> dict:

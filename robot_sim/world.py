@@ -7,6 +7,7 @@ import pathlib
 import mujoco
 import numpy as np
 
+from robot_sim import container
 from robot_sim.arm import SIDES, ArmIndex, arm_index
 from robot_sim.scene import Scene, SceneError
 
@@ -28,7 +29,7 @@ def _look_at(pos: np.ndarray, target: np.ndarray) -> list[float]:
 
 
 def build_spec(scene: Scene) -> mujoco.MjSpec:
-    """The robot with the scene added: floor, table, box (static) and objects (free boxes), plus a view camera.
+    """The robot with the scene added: floor, table, box (static) and objects (free boxes and cylinders), plus a view camera.
 
     Raises:
         SceneError: for an object named like a body, geom or joint of the robot or the fixtures (``torso``).
@@ -68,7 +69,11 @@ def build_spec(scene: Scene) -> mujoco.MjSpec:
         o = scene.object(name)
         body = world.add_body(name=name, pos=list(place.position), quat=[np.cos(place.yaw / 2), 0, 0, np.sin(place.yaw / 2)])
         body.add_freejoint(name=name)
-        body.add_geom(name=name, type=box_geom, size=[s / 2 for s in o.size], mass=o.mass, rgba=list(o.colour),
+        if o.shape == "cylinder":
+            kind, size = mujoco.mjtGeom.mjGEOM_CYLINDER, [o.size[0] / 2, o.size[2] / 2, 0]
+        else:
+            kind, size = box_geom, [s / 2 for s in o.size]
+        body.add_geom(name=name, type=kind, size=size, mass=o.mass, rgba=list(o.colour),
                       friction=list(OBJECT_FRICTION), contype=WORLD_CONTYPE, conaffinity=WORLD_CONAFFINITY)
 
     view_pos = np.array([t.centre[0] + 0.95, t.centre[1] - 0.85, t.height + 0.75])
@@ -99,7 +104,7 @@ class World:
         self.arms: dict[str, ArmIndex] = {side: arm_index(self.model, side) for side in SIDES}
         for side, arm in self.arms.items():
             start = getattr(scene.robot, side)
-            q = arm.rest if start is None else np.clip(np.array(start), arm.lower, arm.upper)
+            q = arm.park if start is None else np.clip(np.array(start), arm.lower, arm.upper)
             self.data.qpos[arm.qpos] = q
             self.data.ctrl[arm.actuators] = q
             self.data.qpos[arm.finger_qpos] = START_FINGER
@@ -132,15 +137,15 @@ class World:
         return self.data.xpos[self.body(name)].copy()
 
     def in_box(self, name: str) -> bool:
-        """Whether object ``name`` lies inside the box: centre within the inner walls and below the rim."""
-        b, t = self.scene.box, self.scene.table
-        p = self.position(name)
-        return bool(
-            abs(p[0] - b.centre[0]) < b.inner_size[0] / 2
-            and abs(p[1] - b.centre[1]) < b.inner_size[1] / 2
-            and t.height < p[2] < t.height + b.height
-        )
+        """Whether object ``name`` rests in the box (:mod:`robot_sim.container`'s judgement, on ground truth)."""
+        return name in self.objects_in_box()
 
     def objects_in_box(self) -> list[str]:
-        """The scene's objects now inside the box, in scene order."""
-        return [n for n in self.scene.names if self.in_box(n)]
+        """The scene's objects now resting in the box, in scene order."""
+        inside = {}
+        for o in self.scene.objects:
+            b = self.body(o.name)
+            corners = container.footprint(self.data.xpos[b], self.data.xmat[b].reshape(3, 3), np.array(o.size), o.shape)
+            inside[o.name] = container.within_walls(self.scene.box, corners)
+        rest = container.resting(self.model, self.data, self.scene.box, inside)
+        return [n for n in self.scene.names if n in rest]

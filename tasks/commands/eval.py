@@ -1,11 +1,13 @@
-"""``ttm eval DATASET... [--scenarios N] [--seed S] [--noise K=V,...] [--plot FILE.png] [--json FILE]``:
+"""``ttm eval DATASET... [--scenarios N] [--seed S] [--noise K=V,...] [--plot FILE.png] [--json FILE]
+[--workers K | --ray [ADDRESS]]``:
 learning curves against ground truth (the paper's Fig. 3 and 4) for the model and two baselines.
 
 DATASET is ``motor_disassembly``, ``muesli`` (the datasets shipped in ``tasks/``) or any folder with
 demonstrations and a ``ground_truth.json``. Every scenario starts from one random demonstration and adds
 the unseen ones one at a time, inferring after each; the version-space precedence graph and the naive
 most-frequent relation run on the same scenarios and the same (noisy) data. Scenarios run in processes
-(``--workers``, default: every core).
+(``--workers``, default: every core) or on Ray (``--ray``: a local Ray, ``--ray ADDRESS``: a cluster),
+with the same result.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from __future__ import annotations
 import argparse
 import io
 import json
+import os
 import pathlib
 import sys
 import time
@@ -20,9 +23,10 @@ import time
 import tasks
 from tasks.cli import UsageError
 from tasks.commands.infer import add_inference_flags, inference_params
-from ttm.allen import DEFAULT_MARGIN
+from tasks.sweep.command import executor
+from ttm.allen import DEFAULT_MARGIN, MAX_MARGIN
 from ttm.evaluation import METHODS, Evaluation, Noise, check_noise, evaluate, load_dataset
-from ttm.files import write_atomic
+from ttm.files import check_output, write_atomic
 from ttm.inference import InferenceParams
 
 SHIPPED = ("motor_disassembly", "muesli")
@@ -40,9 +44,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "segment), errors=FRACTION (demonstrations violating a true constraint), e.g. errors=0.1")
     p.add_argument("--plot", metavar="FILE.png", help="write Fig. 3 (per dataset) and Fig. 4 (all datasets) here")
     p.add_argument("--json", metavar="FILE", help="write the curves here (one object per dataset; an array for several)")
-    p.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
+    engine = p.add_mutually_exclusive_group()
+    engine.add_argument("--workers", type=int, default=None, help="processes (default: the machine's cores)")
+    engine.add_argument("--ray", nargs="?", const="", metavar="ADDRESS",
+                        help="run on Ray: a local one, or the cluster at ADDRESS (e.g. auto); needs the ray extra")
     p.add_argument("--margin", type=float, default=DEFAULT_MARGIN,
-                   help=f"soft Allen margin in seconds (default {DEFAULT_MARGIN})")
+                   help=f"soft Allen margin in seconds, 0..{MAX_MARGIN:g} (default {DEFAULT_MARGIN})")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_inference_flags(p)
     p.set_defaults(run=run)
@@ -84,12 +91,17 @@ def run(args: argparse.Namespace) -> int:
     for ds in datasets:  # before any evaluation runs, not after the first dataset's
         check_noise(ds, noise)
     results = []
-    for ds in datasets:
-        bar = None if args.quiet else ProgressBar(ds.name)
-        t0 = time.perf_counter()
-        ev = evaluate(ds, args.scenarios, args.seed, noise, args.margin, params, args.workers, bar)
-        print(summary(ev, len(ds.demonstrations), time.perf_counter() - t0))
-        results.append(ev)
+    runner = executor(args) if args.ray is not None else None
+    try:
+        for ds in datasets:
+            bar = None if args.quiet else ProgressBar(ds.name)
+            t0 = time.perf_counter()
+            ev = evaluate(ds, args.scenarios, args.seed, noise, args.margin, params, args.workers, bar, runner)
+            print(summary(ev, len(ds.demonstrations), time.perf_counter() - t0))
+            results.append(ev)
+    finally:
+        if runner is not None:
+            runner.close()
     if args.json:
         docs = [ev.to_dict() for ev in results]
         write_atomic(args.json, json.dumps(docs[0] if len(docs) == 1 else docs, indent=1) + "\n")
@@ -110,13 +122,15 @@ def checked_options(args: argparse.Namespace) -> tuple[Noise, dict[str, float]]:
         raise UsageError(f"--seed must be >= 0, got {args.seed}")
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    if not 0 <= args.margin <= MAX_MARGIN:
+        raise UsageError(f"--margin must be a number of seconds >= 0 and <= {MAX_MARGIN:g}, got {args.margin}")
     if args.plot and pathlib.Path(args.plot).suffix.lower() != ".png":
         raise UsageError(f"--plot {args.plot}: the figure is written as PNG; name a .png file")
-    for flag, out in (("--plot", args.plot), ("--json", args.json)):
-        if out and pathlib.Path(out).is_dir():
-            raise UsageError(f"{flag} {out}: is a folder; name the file to write")
-        if out and not pathlib.Path(out).resolve().parent.is_dir():
-            raise UsageError(f"{flag} {out}: the folder does not exist")
+    outputs = [(flag, out) for flag, out in (("--plot", args.plot), ("--json", args.json)) if out]
+    for flag, out in outputs:  # before the evaluation runs, not after it
+        check_output(out, flag, [d for d in args.datasets if d not in SHIPPED])
+    if len(outputs) == 2 and os.path.realpath(args.plot) == os.path.realpath(args.json):
+        raise UsageError(f"--json {args.json}: is also the --plot file; name two files")
     noise = Noise.parse(args.noise)
     params = inference_params(args)
     InferenceParams(**params)  # bad values fail now, not in a worker
