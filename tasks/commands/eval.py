@@ -136,48 +136,64 @@ def summary(ev: Evaluation, n_demos: int, seconds: float) -> str:
     return "\n".join(lines)
 
 
-def plot(results: list[Evaluation]) -> bytes:
-    """PNG bytes: Fig. 3 (mean precision and recall +- std over demonstrations) for each dataset and Fig. 4
-    (fraction of scenarios with exactly the true inter-subtask relations) for all, every method on the same
-    axes."""
+def figure(results: list[Evaluation]):
+    """Fig. 3 (mean precision and recall, with a band of mean +- 1 sd clipped to [0, 1], over the
+    demonstrations) for each dataset and Fig. 4 (the share of scenarios with exactly the true inter-subtask
+    relations) for all, every method on the same axes and legends below the axes. Lines that coincide
+    (every method's recall is 1 on clean data) stay visible: the model's line is drawn widest and
+    underneath, each method has its own marker."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch
 
     n = len(results)
-    fig, axes = plt.subplots(1, n + 1, figsize=(5.2 * (n + 1), 4.2), squeeze=False)
+    fig, axes = plt.subplots(1, n + 1, figsize=(5.2 * (n + 1), 5.2), squeeze=False)
     styles = {"precision": "-", "recall": "--"}
-    drawn = METHODS[::-1]  # the model on top
-    width = {"ttm": 2.0, "version_space": 1.4, "naive": 1.2}
+    width = {"ttm": 3.2, "version_space": 1.8, "naive": 1.1}
+    marker = {"ttm": "o", "version_space": "s", "naive": "^"}
     for ax, ev in zip(axes[0], results):
-        for m in drawn:
+        for z, m in enumerate(METHODS):  # the widest first, so the thinner lines show on top of it
             c = ev.methods[m]
+            every = max(1, len(c.n_demos) // 8)
             for measure, style in styles.items():
                 mean, std = (getattr(c, f"{measure}_{s}") for s in ("mean", "std"))
-                lo = [a - b for a, b in zip(mean, std)]
-                hi = [a + b for a, b in zip(mean, std)]
-                ax.plot(c.n_demos, mean, style, color=COLORS[m], linewidth=width[m], label=f"{m} {measure}")
-                ax.fill_between(c.n_demos, lo, hi, color=COLORS[m], alpha=0.12, linewidth=0)
+                lo = [max(0.0, a - b) for a, b in zip(mean, std)]
+                hi = [min(1.0, a + b) for a, b in zip(mean, std)]
+                ax.plot(c.n_demos, mean, style, color=COLORS[m], linewidth=width[m], marker=marker[m], markevery=every,
+                        markersize=4 + width[m], markerfacecolor="none", label=f"{m} {measure}", zorder=3 + z)
+                ax.fill_between(c.n_demos, lo, hi, color=COLORS[m], alpha=0.12, linewidth=0, zorder=1)
         ax.set(title=f"Fig. 3: {ev.dataset}{_noise_title(ev)}", xlabel="demonstrations", ylabel="score", ylim=(-0.02, 1.05))
         ax.set_xscale("log")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="lower right")
+        handles, labels = ax.get_legend_handles_labels()
+        handles.append(Patch(color="grey", alpha=0.25, label="mean \u00b1 1 sd (clipped to [0, 1])"))
+        ax.legend(handles=handles, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, frameon=False)
     ax = axes[0][n]
     dash = ["-", "--", ":", "-."]
     for k, ev in enumerate(results):
-        for m in drawn:
+        for z, m in enumerate(METHODS):
             c = ev.methods[m]
             ax.plot(c.n_demos, [100 * x for x in c.correct_fraction], dash[k % 4], color=COLORS[m], linewidth=width[m],
-                    label=f"{ev.dataset}: {m}")
+                    marker=marker[m], markevery=max(1, len(c.n_demos) // 8), markersize=4 + width[m], markerfacecolor="none",
+                    label=f"{ev.dataset}: {m}", zorder=3 + z)
     ax.set(title="Fig. 4: scenarios with the true inter-subtask relations", xlabel="demonstrations",
            ylabel="% of scenarios", ylim=(-2, 102))
     ax.set_xscale("log")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="center right")
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, frameon=False)
     fig.tight_layout()
+    return fig
+
+
+def plot(results: list[Evaluation]) -> bytes:
+    """PNG bytes of :func:`figure`."""
+    import matplotlib.pyplot as plt
+
+    fig = figure(results)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
     plt.close(fig)
     return buf.getvalue()
 
