@@ -156,7 +156,7 @@ def figure(results: list[Evaluation]):
     for ax, ev in zip(axes[0], results):
         for z, m in enumerate(METHODS):  # the widest first, so the thinner lines show on top of it
             c = ev.methods[m]
-            every = max(1, len(c.n_demos) // 8)
+            every = (0.02 + 0.03 * z, 0.12)  # evenly spaced on screen (the x axis is logarithmic), staggered per method
             for measure, style in styles.items():
                 mean, std = (getattr(c, f"{measure}_{s}") for s in ("mean", "std"))
                 lo = [max(0.0, a - b) for a, b in zip(mean, std)]
@@ -176,7 +176,7 @@ def figure(results: list[Evaluation]):
         for z, m in enumerate(METHODS):
             c = ev.methods[m]
             ax.plot(c.n_demos, [100 * x for x in c.correct_fraction], dash[k % 4], color=COLORS[m], linewidth=width[m],
-                    marker=marker[m], markevery=max(1, len(c.n_demos) // 8), markersize=4 + width[m], markerfacecolor="none",
+                    marker=marker[m], markevery=(0.02 + 0.03 * z, 0.12), markersize=4 + width[m], markerfacecolor="none",
                     label=f"{ev.dataset}: {m}", zorder=3 + z)
     ax.set(title="Fig. 4: scenarios with the true inter-subtask relations", xlabel="demonstrations",
            ylabel="% of scenarios", ylim=(-2, 102))
