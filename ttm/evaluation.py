@@ -40,7 +40,7 @@ import numpy as np
 from ttm.allen import DEFAULT_MARGIN, RELATIONS, Relation
 from ttm.demonstration import Demonstration, Segment, load_demonstrations, split_action
 from ttm.errors import InputError
-from ttm.files import read_json
+from ttm.files import at, number, read_json
 from ttm.inference import infer
 from ttm.model import TemporalTaskModel
 from ttm.parallel import Executor, LocalExecutor
@@ -278,8 +278,8 @@ class Noise:
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-                raise InputError(f"noise {f.name} must be a finite number >= 0, got {v!r}")
+            with at("noise", InputError):
+                number(v, f.name, 0)
             if v > NOISE_LIMITS[f.name]:
                 raise InputError(f"noise {f.name} must be at most {NOISE_LIMITS[f.name]:g}, got {v!r} ({NOISE_REASONS[f.name]})")
 
