@@ -44,6 +44,7 @@ from py_trees.common import Status
 from bt_nodes.selector import AdmissibleSubtaskSelector
 from bt_nodes.ticklog import snapshot
 from ttm.files import write_atomic
+from ttm.render import quote
 
 Record = dict[str, typing.Any]
 
@@ -179,17 +180,13 @@ _SHAPES = {
 _STATUS_COLOURS = {"SUCCESS": "green3", "FAILURE": "red", "RUNNING": "blue", "INVALID": "gray40"}
 
 
-def _quote(s: str) -> str:
-    return '"' + s.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
-
-
 def dot(tree: py_trees.behaviour.Behaviour | Record) -> str:
     """Graphviz DOT of the tree: status as border colour, selector marks in labels, precedence dashed."""
     record = _record(tree)
     behaviours, extra = record["behaviours"], marks(record)
     root_name = behaviours[record["root"]]["name"]
     lines = [
-        f"digraph {_quote(root_name)} {{",
+        f"digraph {quote(root_name)} {{",
         "  graph [ordering=out, fontname=\"times-roman\"];",
         "  node [fontname=\"times-roman\", fontsize=10, style=filled, penwidth=2];",
         "  edge [fontname=\"times-roman\", fontsize=9];",
@@ -204,10 +201,10 @@ def dot(tree: py_trees.behaviour.Behaviour | Record) -> str:
         if node.get("message"):
             label += f" {node['message']}"
         colour = _STATUS_COLOURS[node["status"]]
-        lines.append(f"  {_quote(i)} [label={_quote(label)}, shape={shape}, fillcolor={fill}, color={colour}];")
+        lines.append(f"  {quote(i)} [label={quote(label)}, shape={shape}, fillcolor={fill}, color={colour}];")
     for i, node in behaviours.items():
         for child in admissible_order(record, node):
-            lines.append(f"  {_quote(i)} -> {_quote(child)};")
+            lines.append(f"  {quote(i)} -> {quote(child)};")
     for i, node in behaviours.items():
         state = node.get("data", {}).get("Subtasks")
         if not state:
@@ -216,7 +213,7 @@ def dot(tree: py_trees.behaviour.Behaviour | Record) -> str:
         for a, b in state["precedence"]:
             if a in by_name and b in by_name:
                 lines.append(
-                    f"  {_quote(by_name[a])} -> {_quote(by_name[b])} "
+                    f"  {quote(by_name[a])} -> {quote(by_name[b])} "
                     "[style=dashed, color=blue, fontcolor=blue, constraint=false, label=before];"
                 )
     lines.append("}")
