@@ -3,3 +3,7 @@
 
 class InputError(ValueError):
     """Bad user input (a demonstration, a model file, a parameter); the command exits with code 2."""
+
+
+class SpecError(InputError):
+    """An invalid task specification; the message names the file, the subtask and the item at fault."""
