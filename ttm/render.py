@@ -59,11 +59,15 @@ def structure_dot(structure: TaskStructure) -> str:
             )
         out.append("  }")
         anchor[s.id] = s.id + ":" + s.actions[0]
+    # Graphviz places an edge label at the middle of the unclipped edge, often on a cluster border, so
+    # each "before" is a label node between the clusters, outside both.
     for a, b in structure.precedence:
-        out.append(
-            f"  {quote(anchor[a])} -> {quote(anchor[b])} [ltail=cluster_{a}, lhead=cluster_{b}, "
-            f"label=before, penwidth=2];"
-        )
+        via = quote(f"{a} before {b}")
+        out += [
+            f"  {via} [label=before, shape=plaintext];",
+            f"  {quote(anchor[a])} -> {via} [ltail=cluster_{a}, arrowhead=none, penwidth=2];",
+            f"  {via} -> {quote(anchor[b])} [lhead=cluster_{b}, penwidth=2];",
+        ]
     out.append("}")
     return "\n".join(out) + "\n"
 
