@@ -7,14 +7,10 @@ where ``ttm eval`` uses every core.
 
 On a cluster the same evaluation spreads with an existing engine, because scenarios are independent and
 fully determined by ``(dataset, noise, seed, k)`` (the order of scenario k comes from
-``default_rng([seed, k])``), so results do not depend on where they run. With Ray: ``ref =
-ray.put((demos, obs, truth))`` broadcasts the prepared data once through the object store; a ``@ray.remote``
-function runs :func:`ttm.evaluation.run_scenario` for a batch of about ten scenario orders (one scenario is
-~0.25 s, so batches amortise the scheduling cost) and returns its small (3 x 3 x 216) score arrays;
-``ray.get`` on all batches and the same aggregation as :func:`ttm.evaluation.evaluate` (means, standard
-deviations, correct fractions; a streaming sum / sum of squares would avoid holding every result) finish it.
-With Dask: ``client.scatter(data, broadcast=True)``, ``client.map`` over the batches, ``client.gather``.
-Sweeps (datasets x noise levels x inference parameters) become one flat task list for the same scheduler.
+``default_rng([seed, k])``), so results do not depend on where they run: ``ttm eval --ray [ADDRESS]``
+passes a ``tasks.sweep.ray_executor.RayExecutor`` to :func:`ttm.evaluation.evaluate`, which puts the
+prepared data into the object store once and runs batches of scenarios as Ray tasks (one scenario is
+~0.25 s, so batches amortise the scheduling cost).
 """
 
 from __future__ import annotations

@@ -103,8 +103,9 @@ class LocalExecutor:
         # fork shares what the parent prepared with the workers for free; elsewhere they get a pickled copy
         methods = multiprocessing.get_all_start_methods()
         ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-        with concurrent.futures.ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker,
-                                                    initargs=(shared,)) as pool:
+        pool = concurrent.futures.ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker,
+                                                      initargs=(shared,))
+        try:
             futures = {pool.submit(_worker_batch, fn, [items[i] for i in part]): part for part in parts}
             for future in concurrent.futures.as_completed(futures):
                 part = futures[future]
@@ -116,3 +117,5 @@ class LocalExecutor:
                     continue
                 for i, value in zip(part, values):
                     yield Outcome(i, value)
+        finally:  # stopped early (an error, ^C): drop the batches not yet started
+            pool.shutdown(wait=True, cancel_futures=True)

@@ -202,3 +202,20 @@ def test_bad_input_is_exit_2(capsys, argv, message):
     assert main(["mission", "sweep", *argv]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err
+
+
+def test_the_progress_bar_is_drawn_on_a_terminal_only(monkeypatch, scene_dir):
+    import io
+
+    from tasks.sweep.command import _progress
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    monkeypatch.setattr("sys.stderr", io.StringIO())
+    assert _progress(2) is None
+    terminal = Terminal()
+    monkeypatch.setattr("sys.stderr", terminal)
+    run_sweep(plan_sweep(Parameters(2, scene_dir=str(scene_dir)), scenes_given=False), LocalExecutor(1), _progress(2))
+    assert "2/2" in terminal.getvalue() and "succeeded" in terminal.getvalue()
