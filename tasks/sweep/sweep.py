@@ -11,6 +11,7 @@ missions is asked for, the files in turn, each jittered (up to 1 cm) with the mi
 from __future__ import annotations
 
 import dataclasses
+import json
 import pathlib
 import shlex
 import time
@@ -171,8 +172,6 @@ class Sweep:
 
     def save(self, path: str | pathlib.Path) -> None:
         """Write the ``ttm-sweep/1`` file atomically."""
-        import json
-
         write_atomic(path, json.dumps(self.to_dict(), indent=1) + "\n")
 
     @classmethod
