@@ -4,6 +4,7 @@ one raising mission among good ones, and bad input."""
 import json
 import shlex
 import shutil
+import sys
 
 import pytest
 
@@ -147,18 +148,14 @@ def test_a_failed_mission_in_the_report_is_rerun_exactly_by_its_command(failing,
         assert {k: v for k, v in again.items() if k != "wall_time_s"} == r.outcome()["mission"]
 
 
-def test_one_raising_mission_loses_no_other_result(failing, capsys):
-    code = main(["mission", "sweep", "--scene-dir", str(failing / "scenes"), "--workers", "2"])
+def test_one_raising_mission_loses_no_other_result(failing, tmp_path, capsys):
+    out = tmp_path / "s.json"
+    code = main(["mission", "sweep", "--scene-dir", str(failing / "scenes"), "--workers", "2", "--json", str(out)])
     printed = capsys.readouterr().out
     assert code == 1  # a mission raised: the software's fault, not the robot's
     assert "success: 1/2" in printed and "1 mission(s) raised" in printed
-    assert "error" in printed.split("failures by first reason:")[1]
-
-
-def test_a_raising_mission_is_recorded_with_its_error(failing):
-    sweep = run_sweep(plan_sweep(Parameters(2, scene_dir=str(failing / "scenes")), scenes_given=False), LocalExecutor(2))
-    good, bad = sorted(sweep.records, key=lambda r: "unskilled" in r.scene_file)
-    assert good.success and not bad.success and bad.error
+    good, bad = sorted(Sweep.load(out).records, key=lambda r: "unskilled" in r.scene_file)
+    assert good.success and not bad.success and bad.error and first_reason(bad) == "error"
     assert bad.mission["message"].startswith("error: MissingSkillError") and "push" in bad.mission["message"]
 
 
@@ -219,3 +216,10 @@ def test_the_progress_bar_is_drawn_on_a_terminal_only(monkeypatch, scene_dir):
     monkeypatch.setattr("sys.stderr", terminal)
     run_sweep(plan_sweep(Parameters(2, scene_dir=str(scene_dir)), scenes_given=False), LocalExecutor(1), _progress(2))
     assert "2/2" in terminal.getvalue() and "succeeded" in terminal.getvalue()
+
+
+@pytest.mark.parametrize("command", [["mission", "sweep", "--scene-dir", str(FIVE)], ["eval", "muesli"]])
+def test_ray_without_ray_installed_is_exit_2_saying_how_to_install_it(monkeypatch, capsys, command):
+    monkeypatch.setitem(sys.modules, "ray", None)  # as if not installed
+    assert main([*command, "--ray"]) == 2
+    assert "pip install -e '.[ray]'" in capsys.readouterr().err
