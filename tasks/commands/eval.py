@@ -24,7 +24,7 @@ import tasks
 from tasks.cli import UsageError
 from tasks.commands.infer import add_inference_flags, inference_params
 from tasks.sweep.command import executor
-from ttm.allen import DEFAULT_MARGIN
+from ttm.allen import DEFAULT_MARGIN, MAX_MARGIN
 from ttm.evaluation import METHODS, Evaluation, Noise, check_noise, evaluate, load_dataset
 from ttm.files import check_output, write_atomic
 from ttm.inference import InferenceParams
@@ -49,7 +49,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     engine.add_argument("--ray", nargs="?", const="", metavar="ADDRESS",
                         help="run on Ray: a local one, or the cluster at ADDRESS (e.g. auto); needs the ray extra")
     p.add_argument("--margin", type=float, default=DEFAULT_MARGIN,
-                   help=f"soft Allen margin in seconds (default {DEFAULT_MARGIN})")
+                   help=f"soft Allen margin in seconds, 0..{MAX_MARGIN:g} (default {DEFAULT_MARGIN})")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_inference_flags(p)
     p.set_defaults(run=run)
@@ -122,6 +122,8 @@ def checked_options(args: argparse.Namespace) -> tuple[Noise, dict[str, float]]:
         raise UsageError(f"--seed must be >= 0, got {args.seed}")
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    if not 0 <= args.margin <= MAX_MARGIN:
+        raise UsageError(f"--margin must be a number of seconds >= 0 and <= {MAX_MARGIN:g}, got {args.margin}")
     if args.plot and pathlib.Path(args.plot).suffix.lower() != ".png":
         raise UsageError(f"--plot {args.plot}: the figure is written as PNG; name a .png file")
     outputs = [(flag, out) for flag, out in (("--plot", args.plot), ("--json", args.json)) if out]
