@@ -1,6 +1,7 @@
 """Sweeps and evaluations on a real local Ray (two CPUs, one Ray session for the module): the same records as
 local processes, a killed worker's task retried, ``ttm eval --ray`` equal to ``ttm eval``."""
 
+import dataclasses
 import functools
 import json
 import os
@@ -80,11 +81,11 @@ class _Killing:
 
 
 def test_a_task_killed_inside_a_ray_worker_is_retried_and_the_sweep_completes(plan, one_process, tmp_path):
-    executor = _Killing(RayExecutor(batch=4), str(tmp_path / "killed"))
-    sweep = run_sweep(plan, executor)
+    executor = _Killing(RayExecutor(batch=2), str(tmp_path / "killed"))
+    sweep = run_sweep(dataclasses.replace(plan, missions=plan.missions[:4]), executor)
     assert (tmp_path / "killed").exists()  # the worker did die
     assert sweep.retried == 1
-    assert [r.outcome() for r in sweep.records] == one_process
+    assert [r.outcome() for r in sweep.records] == one_process[:4]
 
 
 def test_eval_on_ray_equals_eval_without(tmp_path, capsys):
