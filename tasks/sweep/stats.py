@@ -10,12 +10,6 @@ from dataclasses import dataclass
 
 from tasks.sweep.sweep import Record
 
-#: Reasons that mean "wait until the world changes" (the robot's vocabulary): a subtask failing with one of
-#: these is deferred without having done anything wrong, so they explain a failed mission only when no
-#: real failure does.
-WAIT_PREFIXES = ("not visible", "blocked")
-
-
 def wilson(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
     """The Wilson score interval of a binomial proportion (95% for the default ``z``); (0, 1) for ``n`` 0."""
     if n == 0:
@@ -26,27 +20,31 @@ def wilson(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
-def failed_attempts(mission: dict[str, typing.Any]) -> list[dict[str, typing.Any]]:
-    return [a for a in mission.get("attempts", []) if a.get("status") != "success"]
+def _history(record: Record, status: str) -> list[dict[str, typing.Any]]:
+    """The selector's attempt records of the mission (its ``history``) with this status."""
+    return [a for a in record.mission.get("history", []) if a.get("status") == status]
 
 
 def deferrals(record: Record) -> int:
-    """How often the mission's selector deferred a subtask: its attempts that did not succeed."""
-    return len(failed_attempts(record.mission))
+    """How often the selector deferred a subtask to wait for the world (``not visible``, ``blocked``)."""
+    return len(_history(record, "deferred"))
+
+
+def attempts(record: Record) -> int:
+    """The attempts the mission spent: those that succeeded or failed (waits and preemptions aside)."""
+    return len(_history(record, "success")) + len(_history(record, "failure"))
 
 
 def first_reason(record: Record) -> str:
-    """Why a failed mission failed, as a group: the first real failure of its attempts (wait reasons
-    only when there is no other), without the object it names (``blocked: soy_milk on top`` is
-    ``blocked``); without failed attempts, the head of its message (``timeout``, ``error``, ``deadlock``),
-    or ``not in the box`` when every subtask succeeded but an object is not in the box. Empty for a success."""
+    """Why a failed mission failed, as a group: the reason of its first failed attempt, else of its first
+    deferral, without the object it names (``blocked: soy_milk on top`` is ``blocked``); without either,
+    the head of its message (``timeout``, ``error``, ``deadlock``), or ``not in the box`` when every
+    subtask succeeded but an object is not in the box. Empty for a success."""
     if record.success:
         return ""
-    failures = failed_attempts(record.mission)
-    real = [a for a in failures if not str(a.get("reason", "")).startswith(WAIT_PREFIXES)]
-    if real or failures:
-        reason = str((real or failures)[0].get("reason", "")) or "failure without a reason"
-        return reason.split(":", 1)[0]
+    why = (_history(record, "failure") or _history(record, "deferred"))[:1]
+    if why:
+        return str(why[0].get("reason", "")).split(":", 1)[0] or "failure without a reason"
     head = str(record.mission.get("message", "")).split(":", 1)[0]
     return head if head in ("timeout", "error", "deadlock") else "not in the box"
 
@@ -110,7 +108,7 @@ def statistics(records: typing.Sequence[Record]) -> Statistics:
     for d, rs in sorted(_group(records, deferrals).items()):
         rows.append(DeferralRow(d, Rate(sum(r.success for r in rs), len(rs)),
                                 sum(r.mission.get("sim_time_s", 0.0) for r in rs) / len(rs),
-                                sum(len(r.mission.get("attempts", [])) for r in rs) / len(rs)))
+                                sum(attempts(r) for r in rs) / len(rs)))
     return Statistics(Rate(sum(r.success for r in records), len(records)), reasons, by_objects, rows,
                       sorted(r.wall_time_s for r in records), sum(r.error for r in records))
 

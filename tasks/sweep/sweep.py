@@ -350,7 +350,7 @@ def scene_summary(scene: Scene) -> dict[str, typing.Any]:
 def _error(message: str, wall: float) -> dict[str, typing.Any]:
     """The mission document of a mission that did not run to its end."""
     return {"success": False, "message": message, "attempts": [], "completed": [], "objects_in_box": [],
-            "constraint_violations": [], "sim_time_s": 0.0, "wall_time_s": round(wall, 3)}
+            "constraint_violations": [], "sim_time_s": 0.0, "wall_time_s": round(wall, 3), "history": []}
 
 
 def run_one(inputs: Inputs, spec: MissionSpec) -> Record:

@@ -24,19 +24,20 @@ def test_wilson_interval_matches_the_published_values(k, n, lo, hi):
     assert a == pytest.approx(lo, abs=1e-4) and b == pytest.approx(hi, abs=1e-4)
 
 
-def _record(attempts, success=False, message="deadlock: x", objects=3, index=0):
-    mission = {"success": success, "message": message, "attempts": attempts, "sim_time_s": 10.0}
+def _record(history, success=False, message="deadlock: x", objects=3, index=0):
+    mission = {"success": success, "message": message, "history": history, "sim_time_s": 10.0}
     return Record(index, 1, objects, None, {}, mission, 0.5)
 
 
 def _attempt(status, reason=""):
-    return {"subtask": "s", "object": "o", "hand": "right", "status": status, "reason": reason, "sim_time": 1.0}
+    return {"child": "s", "start_tick": 1, "end_tick": 2, "status": status, "reason": reason,
+            "start_time": 0.0, "end_time": 1.0}
 
 
-def test_first_reason_prefers_a_real_failure_to_waiting_and_drops_the_object():
-    waited = _record([_attempt("failure", "not visible"), _attempt("failure", "slipped"), _attempt("failure", "timeout")])
+def test_first_reason_prefers_a_failed_attempt_to_a_wait_and_drops_the_object():
+    waited = _record([_attempt("deferred", "not visible"), _attempt("failure", "slipped"), _attempt("failure", "timeout")])
     assert first_reason(waited) == "slipped"
-    assert first_reason(_record([_attempt("failure", "blocked: soy_milk on top")])) == "blocked"
+    assert first_reason(_record([_attempt("deferred", "blocked: soy_milk on top")])) == "blocked"
     assert first_reason(_record([], message="timeout: the mission did not end within 120 simulated s")) == "timeout"
     assert first_reason(_record([_attempt("success")], message="all 3 subtasks done: a, b, c")) == "not in the box"
     assert first_reason(_record([_attempt("success")], success=True)) == ""
@@ -44,13 +45,13 @@ def test_first_reason_prefers_a_real_failure_to_waiting_and_drops_the_object():
 
 def test_statistics_group_by_objects_and_deferrals():
     records = [_record([_attempt("success")], True, objects=2, index=0),
-               _record([_attempt("failure", "not visible"), _attempt("success")], True, objects=2, index=1),
-               _record([_attempt("failure", "slipped")], objects=3, index=2)]
+               _record([_attempt("deferred", "not visible"), _attempt("success")], True, objects=2, index=1),
+               _record([_attempt("failure", "slipped"), _attempt("interrupted", "preempted")], objects=3, index=2)]
     s = statistics(records)
     assert (s.overall.successes, s.overall.n) == (2, 3)
     assert {k: (r.successes, r.n) for k, r in s.by_objects.items()} == {2: (2, 2), 3: (0, 1)}
     assert [(row.deferrals, row.rate.successes, row.rate.n, row.attempts) for row in s.by_deferrals] == [
-        (0, 1, 1, 1.0), (1, 1, 2, 1.5)]
+        (0, 1, 2, 1.0), (1, 1, 1, 1.0)]
     assert [(reason, [r.index for r in rs]) for reason, rs in s.reasons] == [("slipped", [2])]
 
 
