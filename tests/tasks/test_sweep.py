@@ -4,6 +4,7 @@ one raising mission among good ones, and bad input."""
 import json
 import shlex
 import shutil
+import sys
 
 import pytest
 
@@ -23,19 +24,20 @@ def test_wilson_interval_matches_the_published_values(k, n, lo, hi):
     assert a == pytest.approx(lo, abs=1e-4) and b == pytest.approx(hi, abs=1e-4)
 
 
-def _record(attempts, success=False, message="deadlock: x", objects=3, index=0):
-    mission = {"success": success, "message": message, "attempts": attempts, "sim_time_s": 10.0}
+def _record(history, success=False, message="deadlock: x", objects=3, index=0):
+    mission = {"success": success, "message": message, "history": history, "sim_time_s": 10.0}
     return Record(index, 1, objects, None, {}, mission, 0.5)
 
 
 def _attempt(status, reason=""):
-    return {"subtask": "s", "object": "o", "hand": "right", "status": status, "reason": reason, "sim_time": 1.0}
+    return {"child": "s", "start_tick": 1, "end_tick": 2, "status": status, "reason": reason,
+            "start_time": 0.0, "end_time": 1.0}
 
 
-def test_first_reason_prefers_a_real_failure_to_waiting_and_drops_the_object():
-    waited = _record([_attempt("failure", "not visible"), _attempt("failure", "slipped"), _attempt("failure", "timeout")])
+def test_first_reason_prefers_a_failed_attempt_to_a_wait_and_drops_the_object():
+    waited = _record([_attempt("deferred", "not visible"), _attempt("failure", "slipped"), _attempt("failure", "timeout")])
     assert first_reason(waited) == "slipped"
-    assert first_reason(_record([_attempt("failure", "blocked: soy_milk on top")])) == "blocked"
+    assert first_reason(_record([_attempt("deferred", "blocked: soy_milk on top")])) == "blocked"
     assert first_reason(_record([], message="timeout: the mission did not end within 120 simulated s")) == "timeout"
     assert first_reason(_record([_attempt("success")], message="all 3 subtasks done: a, b, c")) == "not in the box"
     assert first_reason(_record([_attempt("success")], success=True)) == ""
@@ -43,13 +45,13 @@ def test_first_reason_prefers_a_real_failure_to_waiting_and_drops_the_object():
 
 def test_statistics_group_by_objects_and_deferrals():
     records = [_record([_attempt("success")], True, objects=2, index=0),
-               _record([_attempt("failure", "not visible"), _attempt("success")], True, objects=2, index=1),
-               _record([_attempt("failure", "slipped")], objects=3, index=2)]
+               _record([_attempt("deferred", "not visible"), _attempt("success")], True, objects=2, index=1),
+               _record([_attempt("failure", "slipped"), _attempt("interrupted", "preempted")], objects=3, index=2)]
     s = statistics(records)
     assert (s.overall.successes, s.overall.n) == (2, 3)
     assert {k: (r.successes, r.n) for k, r in s.by_objects.items()} == {2: (2, 2), 3: (0, 1)}
     assert [(row.deferrals, row.rate.successes, row.rate.n, row.attempts) for row in s.by_deferrals] == [
-        (0, 1, 1, 1.0), (1, 1, 2, 1.5)]
+        (0, 1, 2, 1.0), (1, 1, 1, 1.0)]
     assert [(reason, [r.index for r in rs]) for reason, rs in s.reasons] == [("slipped", [2])]
 
 
@@ -147,18 +149,14 @@ def test_a_failed_mission_in_the_report_is_rerun_exactly_by_its_command(failing,
         assert {k: v for k, v in again.items() if k != "wall_time_s"} == r.outcome()["mission"]
 
 
-def test_one_raising_mission_loses_no_other_result(failing, capsys):
-    code = main(["mission", "sweep", "--scene-dir", str(failing / "scenes"), "--workers", "2"])
+def test_one_raising_mission_loses_no_other_result(failing, tmp_path, capsys):
+    out = tmp_path / "s.json"
+    code = main(["mission", "sweep", "--scene-dir", str(failing / "scenes"), "--workers", "2", "--json", str(out)])
     printed = capsys.readouterr().out
     assert code == 1  # a mission raised: the software's fault, not the robot's
     assert "success: 1/2" in printed and "1 mission(s) raised" in printed
-    assert "error" in printed.split("failures by first reason:")[1]
-
-
-def test_a_raising_mission_is_recorded_with_its_error(failing):
-    sweep = run_sweep(plan_sweep(Parameters(2, scene_dir=str(failing / "scenes")), scenes_given=False), LocalExecutor(2))
-    good, bad = sorted(sweep.records, key=lambda r: "unskilled" in r.scene_file)
-    assert good.success and not bad.success and bad.error
+    good, bad = sorted(Sweep.load(out).records, key=lambda r: "unskilled" in r.scene_file)
+    assert good.success and not bad.success and bad.error and first_reason(bad) == "error"
     assert bad.mission["message"].startswith("error: MissingSkillError") and "push" in bad.mission["message"]
 
 
@@ -202,3 +200,27 @@ def test_bad_input_is_exit_2(capsys, argv, message):
     assert main(["mission", "sweep", *argv]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err
+
+
+def test_the_progress_bar_is_drawn_on_a_terminal_only(monkeypatch, scene_dir):
+    import io
+
+    from tasks.sweep.command import _progress
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    monkeypatch.setattr("sys.stderr", io.StringIO())
+    assert _progress(2) is None
+    terminal = Terminal()
+    monkeypatch.setattr("sys.stderr", terminal)
+    run_sweep(plan_sweep(Parameters(2, scene_dir=str(scene_dir)), scenes_given=False), LocalExecutor(1), _progress(2))
+    assert "2/2" in terminal.getvalue() and "succeeded" in terminal.getvalue()
+
+
+@pytest.mark.parametrize("command", [["mission", "sweep", "--scene-dir", str(FIVE)], ["eval", "muesli"]])
+def test_ray_without_ray_installed_is_exit_2_saying_how_to_install_it(monkeypatch, capsys, command):
+    monkeypatch.setitem(sys.modules, "ray", None)  # as if not installed
+    assert main([*command, "--ray"]) == 2
+    assert "pip install -e '.[ray]'" in capsys.readouterr().err
