@@ -11,6 +11,7 @@ missions is asked for, the files in turn, each jittered (up to 1 cm) with the mi
 from __future__ import annotations
 
 import dataclasses
+import json
 import pathlib
 import shlex
 import time
@@ -171,8 +172,6 @@ class Sweep:
 
     def save(self, path: str | pathlib.Path) -> None:
         """Write the ``ttm-sweep/1`` file atomically."""
-        import json
-
         write_atomic(path, json.dumps(self.to_dict(), indent=1) + "\n")
 
     @classmethod
@@ -351,7 +350,7 @@ def scene_summary(scene: Scene) -> dict[str, typing.Any]:
 def _error(message: str, wall: float) -> dict[str, typing.Any]:
     """The mission document of a mission that did not run to its end."""
     return {"success": False, "message": message, "attempts": [], "completed": [], "objects_in_box": [],
-            "constraint_violations": [], "sim_time_s": 0.0, "wall_time_s": round(wall, 3)}
+            "constraint_violations": [], "sim_time_s": 0.0, "wall_time_s": round(wall, 3), "history": []}
 
 
 def run_one(inputs: Inputs, spec: MissionSpec) -> Record:
