@@ -80,7 +80,7 @@
     for (const [k, changed] of D.changes) { if (k > i) break; Object.assign(s, changed); }
     return s;
   }
-  const KIND = { admissible: "{o}", selector: "{o}", sequence: "[-]", parallel: "/_/", decorator: "-^-", behaviour: "-->" };
+  const KIND = { admissible: "{&}", selector: "{o}", sequence: "[-]", parallel: "/_/", decorator: "-^-", behaviour: "-->" };
   function tree(i) {
     const svg = document.getElementById("tree"), s = stateAt(i);
     svg.textContent = "";

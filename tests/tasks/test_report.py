@@ -8,6 +8,7 @@ import re
 import numpy as np
 import pytest
 
+from bt_nodes.display import SYMBOL
 from bt_nodes.ticklog import read_tick_log
 from tasks.cleanup import DEMONSTRATIONS
 from tasks.cli import main
@@ -120,6 +121,8 @@ def test_the_report_in_a_real_browser(default_run, browser, tmp_path):
     browser.get((default_run / "run.html").as_uri())
     errors = [e for e in browser.get_log("browser") if e["level"] in ("SEVERE", "ERROR")]
     assert errors == []
+    root = browser.execute_script("return document.querySelector('#tree .node').textContent")
+    assert root.startswith(f"{SYMBOL}clean up")  # drawn as the admissible composite, not as a selector's {o}
     bars = browser.find_elements(By.CSS_SELECTOR, "#timeline .attempt")
     assert len(bars) == 4
     assert "failure" in bars[0].get_attribute("class") and bars[0].get_attribute("data-reason") == "not visible"
