@@ -400,4 +400,5 @@ def run_sweep(plan: Plan, executor: Executor,
             0.0, plan.inputs.demos, plan.inputs.concurrent)
         if progress:
             progress(record)
-    return Sweep(plan.parameters, tuple(records), executor.retried, time.perf_counter() - t0)
+    # Rounded as the file stores it, so that a sweep and its file print the same summary (missions/s).
+    return Sweep(plan.parameters, tuple(records), executor.retried, round(time.perf_counter() - t0, 3))
