@@ -36,7 +36,7 @@ def register(missions: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="fixes every mission of the sweep (default 0)")
     p.add_argument("--scene-dir", metavar="DIR", help="run the scene files (*.json) in DIR instead of random scenes")
     p.add_argument("--demos", metavar="DIR", help="demonstrations every mission learns from (default: each scene's own)")
-    p.add_argument("--concurrent", action="store_true", help="missions use both arms at once")
+    p.add_argument("--concurrent", action="store_true", help="missions use both arms at once (not yet: the clean-up mission runs one arm at a time, so this is exit 2)")
     engine = p.add_mutually_exclusive_group()
     engine.add_argument("--workers", type=int, metavar="K", help="local processes (default: the machine's cores)")
     engine.add_argument("--ray", nargs="?", const="", metavar="ADDRESS",
