@@ -15,7 +15,10 @@ from ttm.demonstration import Demonstration, Segment, load_demonstrations
 from ttm.inference import infer
 from ttm.model import TemporalTaskModel
 
-BIMACS = pathlib.Path(__file__).resolve().parents[2].parent.parent / "shared" / "data" / "bimacs_cereals"
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+# The real KIT takes live in shared/ beside the checkout (CI), or two levels up from a worktree.
+BIMACS = next((d / "shared" / "data" / "bimacs_cereals" for d in (ROOT.parent, ROOT.parent.parent)
+               if (d / "shared" / "data" / "bimacs_cereals").is_dir()), ROOT.parent / "shared" / "data" / "bimacs_cereals")
 HOLDS = {Relation.CONTAINS, Relation.STARTED_BY, Relation.FINISHED_BY, Relation.EQUALS}
 
 

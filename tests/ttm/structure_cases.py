@@ -25,7 +25,9 @@ from ttm.synthetic import TaskSpec, sample_demonstrations
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 FIXTURE = pathlib.Path(__file__).parent / "fixtures" / "structures.json"
-BIMACS = ROOT.parent.parent / "shared" / "data" / "bimacs_cereals"
+# The real KIT takes live in shared/ beside the checkout (CI), or two levels up from a worktree.
+BIMACS = next((d / "shared" / "data" / "bimacs_cereals" for d in (ROOT.parent, ROOT.parent.parent)
+               if (d / "shared" / "data" / "bimacs_cereals").is_dir()), ROOT.parent / "shared" / "data" / "bimacs_cereals")
 COUPLINGS = ("equals", "starts", "finishes", "during", "overlaps", "contains", "started_by", "finished_by", "overlapped_by")
 PARAMS = ({}, {"support": 0.0}, {"contradiction": 0.3, "dominance": 0.4})
 """Each dataset is inferred with the defaults and two other threshold settings."""
