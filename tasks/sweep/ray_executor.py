@@ -2,7 +2,8 @@
 
 What is shared goes into the object store once (``ray.put``); items go in batches of about 10 per
 ``@ray.remote`` task; results stream back in completion order (``ray.wait``). A task whose worker died is
-run again by Ray (``max_retries``); the executor counts those tasks. Nothing else is scheduled here.
+run again by Ray (``max_retries``); the executor counts those tasks (each task reports its start to a small
+actor, :class:`_Starts`). Nothing else is scheduled here.
 """
 
 from __future__ import annotations
@@ -23,15 +24,24 @@ class RayUnavailable(RuntimeError):
     """Ray is not installed."""
 
 
-def _attempt() -> int:
-    """This task's attempt number (0 the first time): Ray knows it, but only its core worker says it."""
-    import ray._private.worker
+class _Starts:
+    """Counts the starts of each task (a Ray actor): a task that starts again was retried after its worker
+    died. Ray's public API does not tell a task its attempt number, and its state API needs the dashboard."""
 
-    return ray._private.worker.global_worker.core_worker.get_current_task_attempt_number()
+    def __init__(self) -> None:
+        self.counts: dict[int, int] = {}
+
+    def start(self, task: int) -> int:
+        """This task's attempt number (0 the first time)."""
+        attempt = self.counts.get(task, 0)
+        self.counts[task] = attempt + 1
+        return attempt
 
 
-def _task(fn: Callable[[Any, Any], Any], shared: Any, items: Sequence[Any]) -> tuple[int, list[Any]]:
-    return _attempt(), run_batch(fn, shared, items)
+def _task(fn: Callable[[Any, Any], Any], shared: Any, items: Sequence[Any], starts: Any, task: int) -> tuple[int, list[Any]]:
+    import ray
+
+    return ray.get(starts.start.remote(task)), run_batch(fn, shared, items)
 
 
 class RayExecutor:
@@ -78,7 +88,9 @@ class RayExecutor:
         self.retried = 0
         ref = ray.put(shared)  # once, not once per task
         size = self.batch or max(1, min(BATCH, len(items) // (4 * int(ray.cluster_resources().get("CPU", 1)))))
-        pending = {self._remote.remote(fn, ref, [items[i] for i in part]): part for part in batches(len(items), size)}
+        starts = ray.remote(num_cpus=0)(_Starts).remote()  # lives in its own process: it survives a killed worker
+        pending = {self._remote.remote(fn, ref, [items[i] for i in part], starts, k): part
+                   for k, part in enumerate(batches(len(items), size))}
         try:
             while pending:
                 done, _ = ray.wait(list(pending), num_returns=1)
@@ -97,3 +109,4 @@ class RayExecutor:
         finally:  # stopped early (an error, ^C): leave no tasks running on the cluster
             for r in pending:
                 ray.cancel(r)
+            ray.kill(starts)
