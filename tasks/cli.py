@@ -69,17 +69,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 def progress(label: str, unit: str):
     """A tqdm progress bar on stderr when stderr is a terminal (a log file gets none), else None; the bar is
-    fed ``(done, total)``."""
+    fed ``(done, total)``, and optionally a short ``postfix`` shown after it (``"9 succeeded"``)."""
     if not sys.stderr.isatty():
         return None
     from tqdm import tqdm
 
     bar = None
 
-    def update(done: int, total: int) -> None:
+    def update(done: int, total: int, postfix: str | None = None) -> None:
         nonlocal bar
         if bar is None:
             bar = tqdm(total=total, desc=label, unit=unit, file=sys.stderr, dynamic_ncols=True)
+        if postfix is not None:
+            bar.set_postfix_str(postfix, refresh=False)
         bar.update(done - bar.n)
         if done >= total:
             bar.close()
