@@ -12,6 +12,8 @@ reason                     meaning
 ========================== ========================================================================
 ``not visible``            (wait) the head camera did not see the object while it looked for it
 ``blocked: X on top``      (wait) object X lies on the object to lift
+``blocked: the A arm in    (wait) the other arm (A) is where this arm would move, and is busy there
+the way``
 ``too heavy``              the object weighs more than the arm's payload (:data:`robot_sim.grasp.MAX_PAYLOAD`)
 ``too wide``               the object is wider than the open gripper across both of its sides
 ``too thin``               the object is thinner than the finger pads can grip above its support
@@ -56,6 +58,11 @@ DETERMINISTIC = frozenset({TOO_HEAVY, TOO_WIDE, TOO_THIN, UNREACHABLE, UNREACHAB
 def blocked(other: str) -> str:
     """The failure reason of lifting an object with ``other`` lying on it."""
     return f"blocked: {other} on top"
+
+
+def arm_in_the_way(side: str) -> str:
+    """The failure reason of a move that the other arm, ``side``, stands in the way of."""
+    return f"blocked: the {side} arm in the way"
 
 
 def is_wait(reason: str) -> bool:
