@@ -11,7 +11,8 @@ Arms are chosen at run time by a skill library that knows its robot: when it bui
 may set ``hand.rank``, a callable that, when the thread starts, gets the robot's arms and returns an
 :class:`ArmChoice`, the arms that can do the thread, best first (from IK reachability, say), or none and
 the reason (``"unreachable by either arm"``); the thread then takes the best free one, waits while the
-able arms are busy, or fails with that reason. Without ``rank`` a thread takes the first free arm.
+able arms are busy (asking ``rank`` again only when an arm is taken or given back), or fails with that
+reason. Without ``rank`` a thread takes the first free arm.
 
 Blackboard: ``/hands/holders`` (:data:`HANDS_NAMESPACE`) is a dict arm -> the label of the slot holding
 it (None when free), shared by every thread of every tree in the process.
@@ -96,6 +97,17 @@ class AcquireHand(py_trees.behaviour.Behaviour):
         super().__init__(name=name)
         self.slot = slot
         self._table = _hand_table(self)
+        self._ranked: tuple[dict[str, str | None], ArmChoice] | None = None
+
+    def initialise(self) -> None:
+        self._ranked = None
+
+    def _rank(self, holders: dict[str, str | None]) -> ArmChoice:
+        """The slot's ranking, asked again only when an arm was taken or given back since the last ask
+        (a ranking may be costly, IK say, and a thread may wait many ticks for its arm)."""
+        if self._ranked is None or self._ranked[0] != holders:
+            self._ranked = (dict(holders), self.slot.rank(self.slot.arms))
+        return self._ranked[1]
 
     def update(self) -> Status:
         """Hold an arm, or say which arms are busy and with what."""
@@ -107,7 +119,7 @@ class AcquireHand(py_trees.behaviour.Behaviour):
             return Status.FAILURE
         wanted = [self.slot.prefer] if self.slot.prefer else list(self.slot.arms)
         if self.slot.prefer is None and self.slot.rank is not None:
-            choice = self.slot.rank(self.slot.arms)
+            choice = self._rank(holders)
             wanted = [arm for arm in choice.arms if arm in self.slot.arms]
             if not wanted:
                 self.feedback_message = choice.reason or f"no arm can do {self.slot.label}"
