@@ -25,6 +25,7 @@ from robot_sim.scene import Scene
 from robot_sim.world import World
 from tasks.cleanup.doable import doable
 from tasks.cleanup.skills import SkillEvent, skill_library
+from tasks.cleanup.workspace import Workspaces
 from ttm.demonstration import Demonstration, split_action
 from ttm.inference import infer
 from ttm.model import TemporalTaskModel
@@ -173,6 +174,7 @@ def run_mission(
     on_plan: typing.Callable[[TaskStructure], None] | None = None,
     max_sim_time: float = MAX_SIM_TIME,
     skip_missing: bool = False,
+    concurrent: bool = False,
 ) -> MissionResult:
     """Learn, infer, build the behaviour tree and tick it until it ends or ``max_sim_time`` passes.
 
@@ -188,6 +190,9 @@ def run_mission(
         on_tree_change: called with the root whenever some node's status changed.
         max_sim_time: simulated seconds before the mission is given up.
         skip_missing: leave out the subtasks of objects the scene lacks instead of failing.
+        concurrent: run two independent subtasks at once, one per arm (the selector's ``max_concurrent=2``).
+            Whenever both arms may move at once (here, and in bimanual subtasks) every skill first claims
+            the space its arm sweeps (:mod:`tasks.cleanup.workspace`), so that the arms never meet.
 
     Raises:
         bt_nodes.MissingSkillError: when the demonstrations contain actions other than lift and drop.
@@ -198,14 +203,17 @@ def run_mission(
     learned = learn(demonstrations)
     robot = robot or Robot(World(scene))
     events: list[SkillEvent] = []
-    library = skill_library(robot, events)
+    bimanual = any(len(s.threads) > 1 for s in learned.subtasks)
+    workspaces = Workspaces(robot) if concurrent or bimanual else None
+    library = skill_library(robot, events, workspaces)
     root = build_tree(learned, library, name="clean up")  # first: a missing skill is the more precise error
     structure = doable(learned, scene.names, skip_missing)
     boxed = dropped(structure) & set(robot.world.scene.names)
     postconditions = {  # a subtask whose object lies in the box is done, whoever put it there
         s.name: (lambda o=_object_of(s): robot.world.in_box(o)) for s in structure.subtasks if _object_of(s) in boxed
     }
-    root = build_tree(structure, library, name="clean up", done_when=postconditions, clock=lambda: robot.time)
+    root = build_tree(structure, library, name="clean up", done_when=postconditions, clock=lambda: robot.time,
+                      max_concurrent=2 if concurrent else 1)
     if on_plan:
         on_plan(structure)
     tree = py_trees.trees.BehaviourTree(root)

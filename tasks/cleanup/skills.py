@@ -8,6 +8,13 @@ top"``, ...), which the selector records as the reason. The caller owns the cloc
 advances the robot by one control tick (:meth:`robot_sim.robot.Robot.tick`), so that skills running at once
 (one per arm) share one control tick instead of each advancing the simulation.
 
+With a :class:`tasks.cleanup.workspace.Workspaces` (two arms moving at once: a concurrent mission, or the
+threads of a bimanual subtask), a behaviour asks it for the postures its skill will pass through before it
+creates the skill, and waits (RUNNING, ``waiting for the left arm``) until they keep clear of the other arm.
+
+The library's verbs: ``lift`` (grasp from above and raise), ``hold`` (the same grasp, held where it was
+raised until the thread's next action: the holding hand of a bimanual subtask) and ``drop`` (into the box).
+
 Arms are chosen at run time (:class:`ArmChooser`, given to each thread's :class:`bt_nodes.HandSlot` as its
 ``rank``): when a thread starts, each arm is asked whether its IK reaches the grasp (approach, grasp, lift)
 and, for a thread that drops the object, the carry and the release over the box; the able arms are taken
@@ -19,6 +26,7 @@ fails at once with ``unreachable by either arm``.
 from __future__ import annotations
 
 import dataclasses
+import math
 import typing
 
 import py_trees
@@ -30,7 +38,13 @@ from robot_sim import reasons
 from robot_sim import skills as sim_skills
 from robot_sim.reach import reach
 from robot_sim.robot import Robot
+from tasks.cleanup.workspace import Workspaces
 from ttm.demonstration import split_action
+
+#: Simulated seconds after which a skill waiting for its claim plans its postures again (the world moved).
+REPLAN = 0.5
+#: ... and asks again for its claim this often (s).
+RECHECK = 0.1
 
 _STATUS = {
     sim_skills.Status.RUNNING: Status.RUNNING,
@@ -61,6 +75,9 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
         obj: the object.
         hand: the slot of the thread this action belongs to.
         events: where finished skills are recorded.
+        chooser: told how each skill ended (arm choice remembers unreachable arms).
+        workspaces: when both arms may move at once, the claims that keep them apart.
+        drops: whether the thread drops ``obj`` after this (a lift's claim then covers that drop too).
     """
 
     def __init__(
@@ -72,19 +89,40 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
         hand: HandSlot | None,
         events: list[SkillEvent],
         chooser: "ArmChooser | None" = None,
+        workspaces: Workspaces | None = None,
+        drops: typing.Callable[[], bool] = lambda: False,
     ):
         super().__init__(name=action)
         self.robot, self.make, self.obj, self.hand, self.events = robot, make, obj, hand, events
-        self.chooser = chooser
+        self.chooser, self.workspaces, self.drops = chooser, workspaces, drops
         self.skill: sim_skills.Skill | None = None
+        self._plan: tuple | None = None
 
     def initialise(self) -> None:
-        self.skill = self.make(self.robot, self.obj, self.hand.side if self.hand else None)
+        self.skill, self._plan, self._unplanned, self._next_check, self._waiting = None, None, False, -math.inf, None
         self.feedback_message = f"{self.name}: starting"
+        if self.workspaces is None or self.side is None:
+            self.skill = self.make(self.robot, self.obj, self.side)
+
+    @property
+    def side(self) -> str | None:
+        return self.hand.side if self.hand else None
 
     def update(self) -> Status:
-        assert self.skill is not None
+        if self.skill is None:  # waiting for a workspace claim
+            why = self._claim()
+            if why:
+                self.feedback_message = f"{self.name}: {why}"
+                return Status.RUNNING
+            self.skill = self.make(self.robot, self.obj, self.side)
         status = self.skill.step()
+        if self._unplanned and status is sim_skills.Status.RUNNING and self.skill.phase != self.skill.first_phase:
+            # it found its object only now (it was hidden): claim the lift it just planned, or give way
+            self._unplanned = False
+            if self._claim(fresh=True):
+                self.skill.cancel()
+                self.feedback_message = reasons.arm_in_the_way(self._other)
+                return Status.FAILURE
         if status is sim_skills.Status.RUNNING:
             self.feedback_message = f"{self.name}: {self.skill.phase}"
         elif status is sim_skills.Status.FAILURE:
@@ -93,7 +131,45 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
             self.feedback_message = "done"
         return _STATUS[status]
 
+    @property
+    def _other(self) -> str:
+        return "left" if self.side == "right" else "right"
+
+    def _claim(self, fresh: bool = False) -> str | None:
+        """Ask the workspaces for this skill's postures (planned again every :data:`REPLAN` s while it waits):
+        None when granted."""
+        ws, side, now = self.workspaces, self.side, self.robot.time
+        if not fresh and now < self._next_check:
+            return self._waiting
+        if fresh or self._plan is None or now - self._plan[-1] >= REPLAN:
+            self._plan = (*self._route(ws, side), now)
+        postures, pending, held, _ = self._plan
+        self._waiting = ws.request(side, postures, pending, held, carry=self.make is sim_skills.Drop)
+        self._next_check = now + RECHECK
+        return self._waiting
+
+    def _route(self, ws: Workspaces, side: str) -> tuple[list, list, str | None]:
+        """(postures of the skill, of the drop that follows, the object moving with the hand)."""
+        robot = self.robot
+        if self.make is sim_skills.Drop:
+            grip = robot.held.get(side)
+            if grip is None or grip.object != self.obj:
+                return [], [], None  # it fails ``not held`` without moving
+            pos, rot = robot.arms[side].commanded_pose()
+            route = ws.drop_route(side, robot.arms[side].q.copy(), pos, grip, math.atan2(-rot[0, 1], rot[1, 1]))
+            # no drop place reached: the skill puts the object back where its lift took it from
+            return (route if route is not None else ws.arms[side].route[::-1]), [], self.obj
+        planned = ws.lift_route(side, self.obj)
+        if planned is None:  # hidden, blocked, outside the envelope or unreachable: it fails before moving
+            self._unplanned = True
+            return [], [], None
+        postures, lifted, grip, yaw = planned
+        pending = (ws.drop_route(side, postures[-1], lifted, grip, yaw) or []) if self.drops() else []
+        return postures, pending, None
+
     def terminate(self, new_status: Status) -> None:
+        if self.workspaces is not None and self.side is not None and self._plan is not None:
+            self.workspaces.ended(self.side)
         if self.skill is None:
             return
         if new_status == Status.INVALID:
@@ -158,12 +234,17 @@ class ArmChooser:
             self.failed.clear()
 
 
-def skill_library(robot: Robot, events: list[SkillEvent]) -> dict[str, typing.Callable[..., py_trees.behaviour.Behaviour]]:
+def skill_library(robot: Robot, events: list[SkillEvent], workspaces: Workspaces | None = None) -> dict[str, typing.Callable[..., py_trees.behaviour.Behaviour]]:
     """Factories for :func:`bt_nodes.build_tree`: verb -> ``(action, obj, hand) -> Behaviour``.
 
-    The ``lift`` factory gives its thread's slot the arm ranking of an :class:`ArmChooser`.
+    ``lift`` and ``hold`` give their thread's slot the arm ranking of an :class:`ArmChooser`; with
+    ``workspaces`` every skill claims the space it sweeps before its arm moves.
     """
     chooser = ArmChooser(robot)
+    drops: dict[int, set[str]] = {}
+
+    def slot_drops(slot, obj) -> bool:
+        return obj in drops.get(id(slot), ())
 
     def factory(make, ranks: bool):
         def build(action: str, obj: str | None, hand) -> py_trees.behaviour.Behaviour:
@@ -172,20 +253,11 @@ def skill_library(robot: Robot, events: list[SkillEvent]) -> dict[str, typing.Ca
             if ranks and hand is not None:
                 # the thread's later actions are built after this one: ask at run time whether it drops
                 hand.rank = lambda arms, slot=hand, o=obj: chooser.rank(o, slot_drops(slot, o), arms)
-            return SkillBehaviour(action, robot, make, obj, hand, events, chooser)
+            if make is sim_skills.Drop and hand is not None:
+                drops.setdefault(id(hand), set()).add(obj)
+            return SkillBehaviour(action, robot, make, obj, hand, events, chooser, workspaces,
+                                  drops=lambda slot=hand, o=obj: slot is not None and slot_drops(slot, o))
 
         return build
 
-    drops: dict[int, set[str]] = {}
-
-    def slot_drops(slot, obj) -> bool:
-        return obj in drops.get(id(slot), ())
-
-    lift, drop = factory(sim_skills.Lift, True), factory(sim_skills.Drop, False)
-
-    def build_drop(action: str, obj: str | None, hand) -> py_trees.behaviour.Behaviour:
-        if hand is not None and obj:
-            drops.setdefault(id(hand), set()).add(obj)
-        return drop(action, obj, hand)
-
-    return {"lift": lift, "drop": build_drop}
+    return {"lift": factory(sim_skills.Lift, True), "hold": factory(sim_skills.Lift, True), "drop": factory(sim_skills.Drop, False)}

@@ -1,10 +1,12 @@
 """``ttm mission cleanup [--scene FILE | --random-scene SEED [--objects N]] [--demos PATH...] [--seed N]
 [--record out.mp4|out.gif|DIR] [--camera both|overview|head] [--report run.html] [--tree-log run.jsonl]
-[--viewer [--viewer-exit]] [--json | --quiet] [--skip-missing]``: run the clean-up mission on the simulated robot.
+[--viewer [--viewer-exit]] [--json | --quiet] [--skip-missing] [--concurrent]``: run the clean-up mission on the
+simulated robot.
 
 Learns the temporal task model from the demonstrations (default: the 9 synthetic and the human one, which
 weighs 9), infers the constraints, prints the plan, builds the behaviour tree and runs it on the MuJoCo
-robot, headless. Prints the tree whenever it changes and a summary (``--quiet``: the summary only;
+robot, headless (``--concurrent``: two independent subtasks at once, one per arm, each move claiming the space
+its arm sweeps so that the arms never meet). Prints the tree whenever it changes and a summary (``--quiet``: the summary only;
 ``--json``: one JSON document). Exit code 0 when the mission succeeded, 1 when it failed, 2 for bad input.
 """
 
@@ -50,6 +52,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     out.add_argument("--quiet", action="store_true", help="print only the summary")
     p.add_argument("--skip-missing", action="store_true",
                    help="leave out the subtasks of objects the scene lacks (default: refuse such demonstrations)")
+    p.add_argument("--concurrent", action="store_true",
+                   help="run two independent subtasks at once, one per arm (each arm's moves wait while the other arm is in their way)")
     p.set_defaults(run=run)
     register_sweep(missions)
 
@@ -205,7 +209,7 @@ def run(args: argparse.Namespace) -> int:
         result = run_mission(scene, demos, robot=robot, tree_log=args.tree_log, on_tick=on_tick if callbacks else None,
                              on_record=on_record if recorder or viewer or report else None, on_tree_change=on_tree_change if verbose else None,
                              on_plan=(lambda s: print(plan(s), flush=True)) if verbose else None,
-                             skip_missing=args.skip_missing)
+                             skip_missing=args.skip_missing, concurrent=args.concurrent)
     except TreeBuildError as e:
         raise InputError(f"{', '.join(map(str, args.demos or [DEMONSTRATIONS]))}: {e}") from None
     except (MissingObjects, NothingToDo) as e:  # name both: either may be the wrong one

@@ -18,9 +18,8 @@ import itertools
 import os
 import pathlib
 import re
-import sys
 
-from tasks.cli import UsageError
+from tasks.cli import UsageError, progress
 from ttm.files import check_output
 
 
@@ -36,7 +35,7 @@ def register(missions: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="fixes every mission of the sweep (default 0)")
     p.add_argument("--scene-dir", metavar="DIR", help="run the scene files (*.json) in DIR instead of random scenes")
     p.add_argument("--demos", metavar="DIR", help="demonstrations every mission learns from (default: each scene's own)")
-    p.add_argument("--concurrent", action="store_true", help="missions use both arms at once (not yet: the clean-up mission runs one arm at a time, so this is exit 2)")
+    p.add_argument("--concurrent", action="store_true", help="missions run two independent subtasks at once, one per arm (ttm mission cleanup --concurrent)")
     engine = p.add_mutually_exclusive_group()
     engine.add_argument("--workers", type=int, metavar="K", help="local processes (default: the machine's cores)")
     engine.add_argument("--ray", nargs="?", const="", metavar="ADDRESS",
@@ -157,20 +156,16 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _progress(total: int):
-    """A tqdm progress bar on stderr when it is a terminal (nothing otherwise), fed one record at a time."""
-    if not sys.stderr.isatty():
+    """Feeds :func:`tasks.cli.progress` one record at a time (the count of successes after the bar), or None
+    when stderr is no terminal."""
+    bar = progress("sweep", "mission")
+    if bar is None:
         return None
-    from tqdm import tqdm
-
-    bar = tqdm(total=total, unit="mission", file=sys.stderr, dynamic_ncols=True)
-    succeeded = 0
+    counts = {"done": 0, "succeeded": 0}
 
     def update(record) -> None:
-        nonlocal succeeded
-        succeeded += record.success
-        bar.set_postfix_str(f"{succeeded} succeeded", refresh=False)
-        bar.update(1)
-        if bar.n == total:
-            bar.close()
+        counts["done"] += 1
+        counts["succeeded"] += record.success
+        bar(counts["done"], total, f"{counts['succeeded']} succeeded")
 
     return update

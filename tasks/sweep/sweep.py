@@ -263,18 +263,12 @@ def _check_available(parameters: Parameters) -> None:
     """Fail before any mission runs when the clean-up mission lacks what the sweep asks of it.
 
     Raises:
-        InputError: for object counts the random scene generator does not make, or ``--concurrent``
-            without a mission that runs both arms at once.
+        InputError: for object counts the random scene generator does not make.
     """
-    import inspect
-
     from tasks.cleanup.generator import MAX_OBJECTS
-    from tasks.cleanup.mission import run_mission
 
     if parameters.objects and not 1 <= parameters.objects[0] <= parameters.objects[1] <= MAX_OBJECTS:
         raise InputError(f"--objects {parameters.objects[0]}-{parameters.objects[1]}: random scenes have 1 to {MAX_OBJECTS} objects")
-    if parameters.concurrent and "concurrent" not in inspect.signature(run_mission).parameters:
-        raise InputError("--concurrent: this version's clean-up mission does not run both arms at once")
 
 
 @dataclass(frozen=True)
@@ -372,8 +366,7 @@ def run_one(inputs: Inputs, spec: MissionSpec) -> Record:
             own, summary = inputs.demonstrations.get(spec.scene_file, ()), scene_summary(scene)
         objects = len(scene.objects)
         demos = inputs.demonstrations.get("", own)
-        options = {"concurrent": True} if inputs.concurrent else {}
-        mission = run_mission(scene, demos, **options).to_dict()
+        mission = run_mission(scene, demos, concurrent=inputs.concurrent).to_dict()
     except Exception as e:  # noqa: BLE001 - reported in the record, with where it came from
         where = traceback.extract_tb(e.__traceback__)[-1]
         mission = _error(f"error: {type(e).__name__}: {e} ({pathlib.Path(where.filename).name}:{where.lineno})",

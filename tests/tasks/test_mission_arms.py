@@ -14,7 +14,8 @@ from robot_sim.skills import Status
 from robot_sim.world import World
 from tasks.cleanup import DEMONSTRATIONS, SCENE
 from tasks.cleanup.mission import run_mission
-from ttm.demonstration import Demonstration, Segment, load_demonstrations
+from tests.tasks.mission_demos import lift_drop_demos
+from ttm.demonstration import load_demonstrations
 
 
 def _mirrored(doc: dict) -> dict:
@@ -26,18 +27,6 @@ def _mirrored(doc: dict) -> dict:
         if "offset" in o:
             o["offset"] = [o["offset"][0], -o["offset"][1]]
     return doc
-
-
-def _demos(*orders: list[str]) -> list[Demonstration]:
-    """One demonstration per order, lift and drop of each object in turn by the right hand."""
-    demos = []
-    for k, order in enumerate(orders):
-        segs, t = [], 0.0
-        for name in order:
-            segs += [Segment(t, t + 1, "lift", name), Segment(t + 1, t + 2, "drop", name)]
-            t += 2.5
-        demos.append(Demonstration(f"d{k}", {"right": tuple(segs), "left": ()}))
-    return demos
 
 
 def _lifts(result) -> dict[str, str]:
@@ -60,7 +49,7 @@ def test_an_object_only_the_left_arm_reaches_is_taken_by_the_left_arm():
     }
     robot = Robot(World(scene_from_dict(doc, "left only")))
     chooser_scene = robot.world.scene
-    result = run_mission(chooser_scene, _demos(["tea"]), robot=robot)
+    result = run_mission(chooser_scene, lift_drop_demos(["tea"]), robot=robot)
     assert result.success, result.message
     assert _lifts(result) == {"tea": "left"}
     assert [a.reason for a in result.attempts] == [""]  # no failed try with the right arm first
@@ -75,7 +64,7 @@ def test_objects_far_left_and_far_right_are_taken_by_the_arm_on_their_side():
             {"name": "tea", "size": [0.07, 0.1, 0.06], "mass": 0.2, "pose": [0.42, -0.42, 0]},
         ],
     }
-    result = run_mission(scene_from_dict(doc, "both sides"), _demos(["jam", "tea"], ["tea", "jam"]))
+    result = run_mission(scene_from_dict(doc, "both sides"), lift_drop_demos(["jam", "tea"], ["tea", "jam"]))
     assert result.success, result.message
     assert _lifts(result) == {"jam": "left", "tea": "right"}
 
@@ -85,7 +74,7 @@ def test_an_object_no_arm_can_clear_fails_once_per_try_with_one_clear_reason():
         "box": {"centre": [0.42, 0.45], "inner_size": [0.2, 0.2], "height": 0.1},
         "objects": [{"name": "tea", "size": [0.07, 0.1, 0.06], "mass": 0.2, "pose": [0.42, -0.55, 0]}],
     }
-    result = run_mission(scene_from_dict(doc, "too far apart"), _demos(["tea"]))
+    result = run_mission(scene_from_dict(doc, "too far apart"), lift_drop_demos(["tea"]))
     assert not result.success and result.message.startswith("deadlock")
     assert {a.reason for a in result.attempts} == {"unreachable by either arm"}
     assert not any(e.action.startswith("lift") for e in result.events)  # no arm ever moved for it

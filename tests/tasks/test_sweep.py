@@ -224,3 +224,27 @@ def test_ray_without_ray_installed_is_exit_2_saying_how_to_install_it(monkeypatc
     monkeypatch.setitem(sys.modules, "ray", None)  # as if not installed
     assert main([*command, "--ray"]) == 2
     assert "pip install -e '.[ray]'" in capsys.readouterr().err
+
+
+def test_a_concurrent_sweep_runs_each_mission_with_both_arms_and_reruns_it_so(tmp_path, capsys):
+    scenes = tmp_path / "scenes"
+    scenes.mkdir()
+    shutil.copy(SCENE, scenes / "cleanup.json")
+    out = tmp_path / "s.json"
+    assert main(["mission", "sweep", "--scene-dir", str(scenes), "--concurrent", "--workers", "1", "--json", str(out)]) == 0
+    (record,) = Sweep.load(out).records
+    assert record.concurrent and Sweep.load(out).parameters.concurrent
+    assert record.rerun().endswith("--concurrent") and "--demos" not in record.rerun()
+    assert record.success, record.mission["message"]
+    # the concurrent mission itself: the same as ttm mission cleanup --concurrent on that scene
+    capsys.readouterr()
+    assert main(shlex.split(record.rerun())[1:] + ["--json"]) == 0
+    alone = json.loads(capsys.readouterr().out)
+    assert {k: v for k, v in alone.items() if k != "wall_time_s"} == {k: v for k, v in record.mission.items() if k != "wall_time_s"}
+
+
+def test_the_ten_object_scene_that_once_had_no_layout_is_generated():
+    from tasks.cleanup import random_scene
+
+    scene = random_scene(685236309, objects=10)  # issue 13: it raised "no layout of 10 objects found"
+    assert len(scene.scene.objects) == 10 and scene.seed == 685236309

@@ -1,0 +1,236 @@
+"""Two arms at once, kept apart: each skill claims the space its arm will sweep before the arm moves.
+
+When two subtasks run at once (``run_mission(concurrent=True)``) or the threads of a bimanual subtask run
+together, both arms move in one world. Before a skill moves its arm, it asks :class:`Workspaces` for the
+postures it will pass through (the IK of its via-points, sampled every :data:`STEP` along each straight
+move). The claim is granted when, at every one of them, the arm (links, palm, pads and the object it
+holds) keeps :data:`CLEARANCE` from the other arm at everything that arm may do: its current posture, the
+postures its running skill claimed, where it is commanded to go, and the drop its thread has still to do
+(predicted when its lift was granted). Otherwise the skill waits, RUNNING, saying why.
+
+Claims are first come, first served: an arm that starts a lift while the other carries an object checks
+its lift against that carry and the carry's drop; the other arm's drop never waits for it. The one wait
+that could last for ever, an arm blocked by the other one idling in its park posture (which, in the
+default scene, hangs over the box), is resolved by moving the idle arm out of the way, to the first
+:meth:`yield posture <Workspaces._yield>` clear of the claim. Distances come from MuJoCo's
+``mj_geomDistance`` on the robot's own geoms, whether or not the arm links collide in the physics.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+import typing
+
+import mujoco
+import numpy as np
+
+from robot_sim import grasp as grasping
+from robot_sim import skills as sim_skills
+from robot_sim.arm import SIDES
+from robot_sim.control import top_down
+from robot_sim.robot import Grasp, Robot
+
+#: Least distance (m) between the two arms (and what they hold) at every claimed posture.
+CLEARANCE = 0.04
+#: Claimed postures are sampled this far apart (m) along each straight move of the grip site.
+STEP = 0.05
+#: An arm sent out of the way has arrived within this joint distance (rad) of its yield posture.
+ARRIVED = 0.05
+#: Joint-space samples between an arm's posture now and the first posture it is sent to.
+BETWEEN = 4
+#: Grip-site positions (relative to the arm's shoulder, y mirrored for the left arm) tried, in this order, as
+#: yield postures, gripper down: out to the side of the torso, beyond the table's edge in the default scene.
+YIELD_OFFSETS = ((0.0, -0.5, -0.3), (0.1, -0.5, -0.2), (0.2, -0.5, -0.1), (0.0, -0.4, -0.3), (0.1, -0.4, -0.2), (0.2, -0.3, -0.1))
+
+
+@dataclasses.dataclass
+class _Arm:
+    """What one arm may do: the postures claimed by its skill (after it ended, the last one), its thread's
+    pending drop, and the whole route of its last granted claim."""
+
+    claim: list[np.ndarray] = dataclasses.field(default_factory=list)
+    pending: list[np.ndarray] = dataclasses.field(default_factory=list)
+    route: list[np.ndarray] = dataclasses.field(default_factory=list)
+    busy: bool = False  # a skill of this arm runs
+    yielding: bool = False  # sent out of the other arm's way while idle
+
+
+class Workspaces:
+    """The claims of both arms of ``robot`` (see the module documentation).
+
+    Args:
+        robot: the robot whose arms it keeps apart.
+        clearance: see :data:`CLEARANCE`.
+    """
+
+    def __init__(self, robot: Robot, clearance: float = CLEARANCE):
+        self.robot, self.clearance = robot, clearance
+        model = robot.model
+        self.scratch = mujoco.MjData(model)
+        self.geoms = {s: [g for g in range(model.ngeom) if model.geom_bodyid[g] in robot.world.arms[s].bodies] for s in SIDES}
+        self.arms = {s: _Arm() for s in SIDES}
+        self.waits = 0  # control ticks some skill waited for the other arm
+
+    # -- postures --------------------------------------------------------------------------------
+
+    def route(self, side: str, points: typing.Sequence[np.ndarray], rot: np.ndarray, q0: np.ndarray | None = None) -> list[np.ndarray] | None:
+        """The postures of ``side`` along straight moves of its grip site through ``points`` (sampled every
+        :data:`STEP`), from ``q0`` (default: its commanded posture); None when the IK does not reach one."""
+        arm = self.robot.arms[side]
+        q = arm.q.copy() if q0 is None else q0
+        pos = arm.pose_of(q)[0]
+        out = [q]
+        for end in points:
+            n = max(1, math.ceil(float(np.linalg.norm(end - pos)) / STEP))
+            for k in range(1, n + 1):
+                answer = sim_skills.reach(self.robot.model, arm.scratch, arm.arm, [(pos + (end - pos) * k / n, rot)], q)
+                if not answer.reachable:
+                    if k == n:  # the skill's own check (the via-points) fails too: it will not move there
+                        return None
+                    continue  # a sample between via-points: the servo passes near it
+                q = answer.q
+                out.append(q)
+            pos = np.asarray(end, float)
+        return out
+
+    def lift_route(self, side: str, obj: str) -> tuple[list[np.ndarray], np.ndarray, Grasp, float] | None:
+        """The postures of a lift of ``obj`` by ``side`` as the skill will plan it, with the lifted grip-site
+        position, the grasp and the gripper yaw; None when the lift will not move the arm (not visible,
+        blocked, outside the envelope: the skill fails at once) or cannot reach."""
+        robot = self.robot
+        obs = robot.look(obj)
+        if not obs.visible or robot.on_top_of(obj) or grasping.envelope(obs.size, robot.mass_of(obj)):
+            return None
+        plan = sim_skills.plan_lift(robot, obs)
+        start, _ = robot.arms[side].commanded_pose()
+        path = sim_skills.carry_path(robot, start, plan.pregrasp, grasping.PAD_TIP_BELOW_SITE, obj) + [plan.grasp, plan.lifted]
+        postures = self.route(side, path, plan.rot)
+        if postures is None:
+            return None
+        grip = Grasp(obj, plan.depth, plan.height, plan.grasp, tuple(obs.size), obs.shape, float(obs.yaw - plan.yaw), plan.width)
+        return postures, plan.lifted, grip, plan.yaw
+
+    def drop_route(self, side: str, q0: np.ndarray, start: np.ndarray, grip: Grasp, yaw: float) -> list[np.ndarray] | None:
+        """The postures of a drop from posture ``q0`` (grip site at ``start``): the carry to the first reachable
+        place in the box, the retreat up and the way to the park posture."""
+        planned = sim_skills.plan_drop(self.robot, side, q0, start, grip, yaw)
+        if planned is None:
+            return None
+        target, path, _ = planned
+        rot = top_down(target.yaw)
+        up = target.release + [0, 0, sim_skills.APPROACH_HEIGHT]
+        carry = self.route(side, [*path, up], rot, q0)
+        if carry is None:
+            return None
+        park = self.robot.arms[side].arm.park
+        return carry + [carry[-1] + (park - carry[-1]) * k / BETWEEN for k in range(1, BETWEEN + 1)]
+
+    # -- claims ----------------------------------------------------------------------------------
+
+    def request(self, side: str, postures: typing.Sequence[np.ndarray], pending: typing.Sequence[np.ndarray] = (),
+                held: str | None = None, carry: bool = False) -> str | None:
+        """Claim ``postures`` for a skill of ``side`` (and its thread's ``pending`` drop): None when granted,
+        else why it waits. A lift keeps clear of the other arm's pending drop too; a ``carry`` (the drop of
+        an object already held) does not: the other arm's drop, if it has one, waits for this one. An idle
+        other arm in the way is sent to a yield posture."""
+        other = SIDES[1 - SIDES.index(side)]
+        theirs = self._reserved(other, pending=not carry)
+        if self._apart(side, list(postures), held, other, theirs):
+            self.arms[side] = _Arm(list(postures), list(pending), list(postures), busy=True)
+            self.arms[other].yielding = False
+            return None
+        self.waits += 1
+        mover = self.arms[other]
+        if mover.yielding and np.linalg.norm(self._now(other) - mover.claim[-1]) < ARRIVED:
+            mover.yielding = False  # it is where it was sent, and still in the way: try another place
+        if mover.yielding or self._idle(other) and self._yield(other, side, list(postures)):
+            return f"waiting for the {other} arm to move out of the way"
+        return f"waiting for the {other} arm"
+
+    def ended(self, side: str) -> None:
+        """The skill of ``side`` ended: its arm keeps only where it was last sent (and the pending drop while it
+        holds an object)."""
+        arm = self.arms[side]
+        arm.busy = False
+        arm.claim = arm.claim[-1:]
+        if side not in self.robot.held:
+            arm.pending = []
+
+    def _now(self, side: str) -> np.ndarray:
+        return self.robot.data.qpos[self.robot.arms[side].arm.qpos].copy()
+
+    def _reserved(self, side: str, pending: bool = True) -> list[np.ndarray]:
+        """Every posture ``side`` may take before it asks again: where it is, where it goes, what it claimed."""
+        arm = self.robot.arms[side]
+        now = self._now(side)
+        claim = self.arms[side].claim
+        first = claim[0] if claim else arm.q
+        between = [now + (first - now) * k / BETWEEN for k in range(1, BETWEEN)]
+        return [now, *between, arm.q.copy(), *claim, *(self.arms[side].pending if pending else ())]
+
+    def _idle(self, side: str) -> bool:
+        return not self.arms[side].busy and side not in self.robot.held
+
+    def _yield(self, side: str, to: str, claim: list[np.ndarray]) -> bool:
+        """Send idle ``side`` to the first yield posture clear of ``to``'s ``claim`` (on a way clear of ``to``,
+        which waits where it is meanwhile); False when none is."""
+        arm = self.robot.arms[side]
+        shoulder = self.robot.data.xpos[self.robot.world.body(side[0] + "_shoulder")]
+        mirror = np.array([1.0, 1.0 if side == "right" else -1.0, 1.0])
+        for offset, yaw in itertools.product(YIELD_OFFSETS, (0.0, math.pi / 2)):
+            target = shoulder + mirror * offset
+            route = self.route(side, [target], top_down(yaw))
+            if route is None or not self._apart(side, route[-1:], None, to, claim) \
+                    or not self._apart(side, route, None, to, [self._now(to), self.robot.arms[to].q]):
+                continue
+            arm.move_to(target, top_down(yaw))
+            self.arms[side].claim, self.arms[side].yielding = route[-1:], True
+            return True
+        return False
+
+    # -- geometry --------------------------------------------------------------------------------
+
+    def _apart(self, a: str, qa: list[np.ndarray], held_a: str | None, b: str, qb: list[np.ndarray]) -> bool:
+        """Whether arm ``a`` at every posture of ``qa`` keeps the clearance from arm ``b`` at every one of ``qb``."""
+        held_b = self.robot.held[b].object if b in self.robot.held else None
+        model, d, reach = self.robot.model, self.scratch, self.clearance
+        placed_b = self._placed(b, qb, held_b)
+        for geoms_a, lo_a, hi_a in self._placed(a, qa, held_a):
+            for geoms_b, lo_b, hi_b in placed_b:
+                if np.any(lo_a - reach > hi_b) or np.any(lo_b - reach > hi_a):
+                    continue  # their bounding boxes are apart
+                for g1, p1, m1, r1 in geoms_a:
+                    d.geom_xpos[g1], d.geom_xmat[g1] = p1, m1
+                    for g2, p2, m2, r2 in geoms_b:
+                        if float(np.linalg.norm(p1 - p2)) > r1 + r2 + reach:
+                            continue
+                        d.geom_xpos[g2], d.geom_xmat[g2] = p2, m2
+                        if mujoco.mj_geomDistance(model, d, g1, g2, reach, None) < reach:
+                            return False
+        return True
+
+    def _placed(self, side: str, postures: list[np.ndarray], held: str | None):
+        """The arm's geoms (and the held object's, fixed to the hand) at each posture, as ((geom, pos, mat,
+        bounding radius) each, lower and upper corner of their bounding box)."""
+        model, data, d = self.robot.model, self.robot.data, self.scratch
+        arm = self.robot.arms[side].arm
+        rel = None
+        if held is not None:
+            g = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, held)
+            site_pos, site_mat = data.site_xpos[arm.site], data.site_xmat[arm.site].reshape(3, 3)
+            rel = (g, site_mat.T @ (data.geom_xpos[g] - site_pos), site_mat.T @ data.geom_xmat[g].reshape(3, 3))
+        out = []
+        for q in postures:
+            d.qpos[arm.qpos] = q
+            mujoco.mj_kinematics(model, d)
+            placed = [(g, d.geom_xpos[g].copy(), d.geom_xmat[g].copy(), float(model.geom_rbound[g])) for g in self.geoms[side]]
+            if rel is not None:
+                g, p, m = rel
+                site_pos, site_mat = d.site_xpos[arm.site], d.site_xmat[arm.site].reshape(3, 3)
+                placed.append((g, site_pos + site_mat @ p, (site_mat @ m).ravel(), float(model.geom_rbound[g])))
+            pos = np.array([p for _, p, _, _ in placed])
+            radius = np.array([[r] for *_, r in placed])
+            out.append((placed, (pos - radius).min(0), (pos + radius).max(0)))
+        return out
