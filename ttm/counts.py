@@ -2,13 +2,22 @@
 
 A :class:`SparseCounts` maps int64 keys to int64 totals. Additions are buffered and merged on demand by
 one sort, so adding the same items in any order gives the same totals, exactly (integer sums), and the
-memory grows with the keys actually added, not with the key space.
+memory grows with the keys actually added, not with the key space. Weights are counted in fixed point
+(:data:`WEIGHT_QUANTUM` per unit, :func:`units`), so that any order of addition gives the same totals.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+WEIGHT_QUANTUM = 1e-6
+"""Counts of weight are integers in units of this weight; a demonstration's weight is rounded to it."""
+MAX_TOTAL_WEIGHT = 2**53 * WEIGHT_QUANTUM
+"""The largest summed weight of a model (about 9.007e9): supports and ``together`` are summed exactly, in
+any order, up to 2**53 units. One demonstration weighs at most :data:`ttm.demonstration.MAX_WEIGHT`."""
+MAX_FREQUENCY = 2**62 * WEIGHT_QUANTUM
+"""The largest relation frequency (about 4.6e12): a frequency counts every pair of occurrences, so actions
+that recur in heavy demonstrations reach it first; int64 holds it exactly."""
 _MERGE_AT = 4_000_000
 """Merge the buffer once it holds this many entries (bounds the memory of many small additions)."""
 
@@ -71,3 +80,8 @@ class SparseCounts:
     def nbytes(self) -> int:
         """The memory the counts hold (keys, totals and buffer)."""
         return self._keys.nbytes + self._values.nbytes + sum(k.nbytes + v.nbytes for k, v in self._pending)
+
+
+def units(value: float) -> int:
+    """A checked weight (finite, within the limits) in fixed-point units."""
+    return int(round(value / WEIGHT_QUANTUM))

@@ -7,3 +7,7 @@ class InputError(ValueError):
 
 class SpecError(InputError):
     """An invalid task specification; the message names the file, the subtask and the item at fault."""
+
+
+class ModelError(InputError):
+    """An invalid model file or model operation; the message names the file and the item."""

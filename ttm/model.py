@@ -10,40 +10,30 @@ demonstrations in any order gives exactly the same model, whatever the weights.
 
 from __future__ import annotations
 
-import functools
 import json
 import pathlib
 from collections import Counter
 from dataclasses import dataclass
-from typing import Any, Iterable, Iterator
+from typing import Any, Iterable
 
 import numpy as np
 
 from ttm.allen import DEFAULT_MARGIN, INVERSE_INDEX, MAX_MARGIN, RELATIONS, Relation, parse_relation, relate_arrays
-from ttm.counts import SparseCounts
+from ttm.counts import MAX_FREQUENCY, MAX_TOTAL_WEIGHT, WEIGHT_QUANTUM, SparseCounts, units
 from ttm.demonstration import MAX_WEIGHT, Demonstration
-from ttm.errors import InputError
-from ttm.files import Invalid, array, fields, name as checked_name, number, read_json, shown, write_atomic
+from ttm.errors import ModelError
+from ttm.files import Invalid, number, read_json, shown, write_atomic
+from ttm.model_file import MODEL_FORMAT, ModelDocument
+from ttm.pairs import MAX_ACTIONS, add_pairs, chunks, component_labels, local_pairs, pair_key, pairs_of
 
-MODEL_FORMAT = "ttm-model/1"
-WEIGHT_QUANTUM = 1e-6
-"""Frequencies are integers in units of this weight; a demonstration's weight is rounded to it."""
-MAX_ACTIONS = 1 << 24
-"""A model holds at most this many distinct actions (pair keys are int64)."""
-MAX_TOTAL_WEIGHT = 2**53 * WEIGHT_QUANTUM
-"""The largest summed weight of a model (about 9.007e9): supports and ``together`` are summed exactly, in
-any order, up to 2**53 units. One demonstration weighs at most :data:`ttm.demonstration.MAX_WEIGHT`."""
-MAX_FREQUENCY = 2**62 * WEIGHT_QUANTUM
-"""The largest relation frequency (about 4.6e12): a frequency counts every pair of occurrences, so actions
-that recur in heavy demonstrations reach it first; int64 holds it exactly."""
+__all__ = [
+    "MAX_ACTIONS", "MAX_FREQUENCY", "MAX_TOTAL_WEIGHT", "MODEL_FORMAT", "WEIGHT_QUANTUM", "ModelArrays", "ModelError",
+    "TemporalTaskModel",
+]
 
 _N = len(RELATIONS)
 _SAME, _OTHER_FIRST = np.array([0]), np.array([1, 0])
-"""``flip`` of :func:`_add_pairs` for together (symmetric) and first_before (which of the pair came first)."""
-
-
-class ModelError(InputError):
-    """An invalid model file or model operation; the message names the file and the item."""
+"""``flip`` of :func:`~ttm.pairs.add_pairs` for together (symmetric) and first_before (which of the pair came first)."""
 
 
 @dataclass(frozen=True)
@@ -141,7 +131,7 @@ class TemporalTaskModel:
         ia, ib = self._id(a), self._id(b)
         if ia == ib:
             return {r: 0.0 for r in RELATIONS}
-        row = self._freq.get(_pair(min(ia, ib), max(ia, ib)) * _N + np.arange(_N))
+        row = self._freq.get(pair_key(min(ia, ib), max(ia, ib)) * _N + np.arange(_N))
         if ia > ib:
             row = row[INVERSE_INDEX]
         return {r: float(row[i]) * WEIGHT_QUANTUM for i, r in enumerate(RELATIONS)}
@@ -165,7 +155,7 @@ class TemporalTaskModel:
         if self._snapshot is None:
             n = len(self._names)
             pairs, _ = self._together.items()
-            label = _components(n, pairs // MAX_ACTIONS, pairs % MAX_ACTIONS)
+            label = component_labels(n, pairs // MAX_ACTIONS, pairs % MAX_ACTIONS)
             by_name = np.array(sorted(range(n), key=self._names.__getitem__), dtype=np.int64)
             _, first, inverse = np.unique(label[by_name], return_index=True, return_inverse=True)
             comp = np.empty(n, dtype=np.int64)  # components numbered in the order of their first name
@@ -192,12 +182,12 @@ class TemporalTaskModel:
         freq, together, first = np.zeros((n, n, _N)), np.zeros((n, n)), np.zeros((n, n), dtype=np.int64)
         together[np.arange(n), np.arange(n)] = self._support.get(ids).astype(float) * WEIGHT_QUANTUM
         (tk, tv), (fk, fv), (ok_, ov) = entries
-        lo, hi, ok = _local_pair(tk, local)
+        lo, hi, ok = local_pairs(tk, local)
         together[lo, hi] = together[hi, lo] = tv[ok].astype(float) * WEIGHT_QUANTUM
-        lo, hi, ok = _local_pair(fk // _N, local)
+        lo, hi, ok = local_pairs(fk // _N, local)
         r = fk[ok] % _N
         freq[lo, hi, r] = freq[hi, lo, INVERSE_INDEX[r]] = fv[ok].astype(float) * WEIGHT_QUANTUM
-        lo, hi, ok = _local_pair(ok_ // 2, local)
+        lo, hi, ok = local_pairs(ok_ // 2, local)
         hi_first = (ok_[ok] % 2).astype(bool)
         first[np.where(hi_first, hi, lo), np.where(hi_first, lo, hi)] = ov[ok]
         for a in (freq, together, first):
@@ -247,7 +237,7 @@ class TemporalTaskModel:
         starts = np.fromiter((s.start for s in segments), float, len(segments))
         ends = np.fromiter((s.end for s in segments), float, len(segments))
         offsets = np.concatenate([[0], np.cumsum(sizes)])
-        for chunk in _chunks(sizes):
+        for chunk in chunks(sizes):
             self._count_pairs(ids, starts, ends, units, offsets, sizes, chunk)
         # Each action a demonstration shows, with its first start: support, together and first_before.
         demo_of = np.repeat(np.arange(len(demos)), sizes)
@@ -258,12 +248,12 @@ class TemporalTaskModel:
         self._support.add(i, units[d])
         shown = np.bincount(d, minlength=len(demos))
         shown_at = np.concatenate([[0], np.cumsum(shown)])
-        for chunk in _chunks(shown):
-            x, y = _pairs_of(shown, shown_at, chunk)
+        for chunk in chunks(shown):
+            x, y = pairs_of(shown, shown_at, chunk)
             lo, hi = i[x], i[y]  # ids ascend within a demonstration: lo < hi
-            _add_pairs(self._together, lo, hi, np.zeros(len(lo), np.int64), 1, units[d[x]], _SAME)
+            add_pairs(self._together, lo, hi, np.zeros(len(lo), np.int64), 1, units[d[x]], _SAME)
             ordered = t[x] != t[y]  # which came first, 0: lo, 1: hi (a tie counts for neither)
-            _add_pairs(self._first, lo[ordered], hi[ordered], (t[y] < t[x])[ordered].astype(np.int64), 2,
+            add_pairs(self._first, lo[ordered], hi[ordered], (t[y] < t[x])[ordered].astype(np.int64), 2,
                        np.ones(int(ordered.sum()), dtype=np.int64), _OTHER_FIRST)
         self._total += int(units.sum())
         self._count += len(demos)
@@ -274,7 +264,7 @@ class TemporalTaskModel:
     def _weight_units(demo: Demonstration, weight: float | None) -> int:
         w = demo.weight if weight is None else weight
         try:
-            return _units(number(w, "weight", 0, MAX_WEIGHT))
+            return units(number(w, "weight", 0, MAX_WEIGHT))
         except Invalid as e:
             raise ModelError(f"demonstration {demo.name!r}: {e}") from None
 
@@ -301,13 +291,13 @@ class TemporalTaskModel:
         return peak
 
     def _count_pairs(self, ids, starts, ends, units, offsets, sizes, demos: range) -> None:
-        i, j = _pairs_of(sizes, offsets, demos)
+        i, j = pairs_of(sizes, offsets, demos)
         w = units[np.repeat(np.arange(demos.start, demos.stop), sizes[demos.start:demos.stop] * (sizes[demos.start:demos.stop] - 1) // 2)]
         a, b = ids[i], ids[j]
         keep = a != b
         i, j, a, b, w = i[keep], j[keep], a[keep], b[keep], w[keep]
         rel = relate_arrays(starts[i], ends[i], starts[j], ends[j], self.margin)
-        _add_pairs(self._freq, a, b, rel, _N, w, INVERSE_INDEX)
+        add_pairs(self._freq, a, b, rel, _N, w, INVERSE_INDEX)
 
     def forbid(self, a: str, relation: Relation | str, b: str) -> None:
         """Freeze the frequency of ``a relation b`` at zero for good, and the contrary edge's inverse.
@@ -330,7 +320,7 @@ class TemporalTaskModel:
     def _apply_forbidden(self) -> None:
         self._snapshot = None
         keys = [
-            _pair(min(ia, ib), max(ia, ib)) * _N + (r if ia < ib else int(INVERSE_INDEX[r]))
+            pair_key(min(ia, ib), max(ia, ib)) * _N + (r if ia < ib else int(INVERSE_INDEX[r]))
             for a, r, b in self._forbidden if a in self._index and b in self._index
             for ia, ib in [(self._index[a], self._index[b])]
         ]
@@ -438,14 +428,14 @@ class TemporalTaskModel:
         if not isinstance(d, dict) or d.get("format") != MODEL_FORMAT:
             got = d.get("format") if isinstance(d, dict) else type(d).__name__
             raise ModelError(f"{where}not a {MODEL_FORMAT} document (format: {shown(got)})")
-        doc = _Document(d, where)
+        doc = ModelDocument(d, where)
         model = cls(doc.margin)
         ids = model._ids(name for name, _ in doc.actions)
         model._support.add(ids, np.array([support for _, support in doc.actions], dtype=np.int64))
         together, first, freq = [], [], []
         for a, b, shown_together, (a_first, b_first), relations in doc.edges:
             ia, ib = model._index[a], model._index[b]
-            pair, up = int(_pair(min(ia, ib), max(ia, ib))), ia < ib
+            pair, up = int(pair_key(min(ia, ib), max(ia, ib))), ia < ib
             together.append((pair, shown_together))
             first += [(pair * 2, a_first if up else b_first), (pair * 2 + 1, b_first if up else a_first)]
             freq += [(pair * _N + (r if up else int(INVERSE_INDEX[r])), value) for r, value in relations.items()]
@@ -466,169 +456,3 @@ class TemporalTaskModel:
         """
         data = read_json(path, "model", ModelError)
         return cls.from_dict(data, str(path))
-
-
-def _pair(lo, hi):
-    """The key of the action pair ``lo < hi`` (ids)."""
-    return np.asarray(lo, dtype=np.int64) * MAX_ACTIONS + hi
-
-
-def _add_pairs(counts: SparseCounts, a: np.ndarray, b: np.ndarray, sub: np.ndarray, per: int, values: np.ndarray,
-               flip: np.ndarray) -> None:
-    """Add ``values`` to the entries ``(pair(min(a, b), max(a, b)) * per + sub)``, where ``flip[sub]`` is
-    ``sub`` seen from the other action of the pair (a relation's inverse).
-
-    A large batch whose actions' pairs fit a dense array no larger than a few times its entries is
-    summed there first (exact integer sums either way; far fewer entries to merge).
-    """
-    if not len(a):
-        return
-    present = np.zeros(int(max(a.max(), b.max())) + 1, dtype=bool) if len(a) >= 4096 else None
-    if present is not None:
-        present[a] = present[b] = True
-    k = int(present.sum()) if present is not None else 0
-    if present is not None and k * k * per <= 4 * len(a):
-        ids = np.flatnonzero(present)
-        local = np.cumsum(present) - 1  # an id's position among the batch's ids (order kept)
-        dense = np.zeros(k * k * per, dtype=np.int64)
-        np.add.at(dense, (local[a] * k + local[b]) * per + sub, values)
-        dense = dense.reshape(k, k, per)
-        lo, hi = _upper_pairs(k)
-        both = dense[lo, hi] + dense[hi, lo][:, flip]  # (pairs, per), seen from the lower id
-        pair, sub = np.nonzero(both)
-        counts.add(_pair(ids[lo[pair]], ids[hi[pair]]) * per + sub, both[pair, sub])
-    else:
-        up = a < b
-        counts.add(_pair(np.minimum(a, b), np.maximum(a, b)) * per + np.where(up, sub, flip[sub]), values)
-
-
-def _local_pair(pair: np.ndarray, local: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The local indices of the pairs whose both actions ``local`` maps (>= 0), and which pairs those are."""
-    lo, hi = local[pair // MAX_ACTIONS], local[pair % MAX_ACTIONS]
-    ok = (lo >= 0) & (hi >= 0)
-    return lo[ok], hi[ok], ok
-
-
-def _components(n: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """The connected-component label (its smallest id) of each of ``n`` nodes joined by edges lo-hi."""
-    label = np.arange(n)
-    while True:
-        low = np.minimum(label[lo], label[hi])
-        new = label.copy()
-        np.minimum.at(new, lo, low)
-        np.minimum.at(new, hi, low)
-        new = new[new]  # pointer jumping: follow labels to their roots
-        if np.array_equal(new, label):
-            return label
-        label = new
-
-
-def _chunks(sizes: np.ndarray) -> Iterator[range]:
-    """Consecutive demonstrations whose pairs number about 2 million at a time (bounded memory)."""
-    pairs_so_far = np.cumsum(sizes * (sizes - 1) // 2)
-    start = 0
-    while start < len(sizes):
-        done = pairs_so_far[start - 1] if start else 0
-        stop = max(start + 1, int(np.searchsorted(pairs_so_far, done + 2_000_000)))
-        yield range(start, min(stop, len(sizes)))
-        start = stop
-
-
-def _pairs_of(sizes: np.ndarray, offsets: np.ndarray, demos: range) -> tuple[np.ndarray, np.ndarray]:
-    """Index pairs x < y of the items of each demonstration in ``demos`` (items from ``offsets``)."""
-    pairs = [_upper_pairs(int(sizes[k])) for k in demos]
-    if not pairs:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    return (np.concatenate([p[0] + offsets[k] for p, k in zip(pairs, demos)]),
-            np.concatenate([p[1] + offsets[k] for p, k in zip(pairs, demos)]))
-
-
-@functools.lru_cache(maxsize=256)
-def _upper_pairs(size: int) -> tuple[np.ndarray, np.ndarray]:
-    """Index pairs i < j of ``size`` segments (cached: demonstrations repeat their sizes)."""
-    return np.triu_indices(size, k=1)
-
-
-def _units(value: float) -> int:
-    """A checked weight in fixed-point units."""
-    return int(round(value / WEIGHT_QUANTUM))
-
-
-_MODEL_KEYS = ("format", "margin", "actions", "edges", "demonstrations", "total_weight")
-_RELATION_NAMES = tuple(r.value for r in RELATIONS)
-
-
-class _Document:
-    """The checked content of a ``ttm-model/1`` document, in fixed-point units.
-
-    Besides the form of every field it checks what a model written by :meth:`TemporalTaskModel.save` always
-    satisfies, so that a tampered or corrupted file is refused: a support at most the total weight,
-    ``together`` at most both supports, ``first_before`` counts at most the number of demonstrations,
-    forbidden rules between two different actions.
-
-    Raises:
-        ModelError: ``"<file>: <item>: <reason>"``.
-    """
-
-    def __init__(self, d: dict, where: str):
-        item = "the document"
-        try:
-            fields(d, _MODEL_KEYS, ("forbidden",))
-            self.margin = number(d["margin"], "'margin'", 0, MAX_MARGIN)
-            self.count = number(d["demonstrations"], "'demonstrations'", 0, 2**53, integer=True)
-            total = number(d["total_weight"], "'total_weight'", 0, min(MAX_TOTAL_WEIGHT, self.count * MAX_WEIGHT))
-            self.total = _units(total)
-            self.actions: list[tuple[str, int]] = []
-            support: dict[str, int] = {}
-            for k, a in enumerate(array(d["actions"], "'actions'")):
-                item = f"action {k}"
-                fields(a, ("name", "support"))
-                name = checked_name(a["name"], "'name'", spaces=True)
-                item = f"action {k} ({name!r})"
-                if name in support:
-                    raise Invalid("listed twice")
-                support[name] = _units(number(a["support"], "'support'", 0, total))
-                self.actions.append((name, support[name]))
-            self.edges: list[tuple[str, str, int, tuple[int, int], dict[int, int]]] = []
-            seen: set[frozenset[str]] = set()
-            self.peak = 0
-            for k, e in enumerate(array(d["edges"], "'edges'")):
-                item = f"edge {k}"
-                fields(e, ("from", "to", "together", "first_before", "frequencies"))
-                a, b = (self._action(e[key], key, support) for key in ("from", "to"))
-                item = f"edge {k} ({a!r} -> {b!r})"
-                if a == b or frozenset((a, b)) in seen:
-                    raise Invalid("an edge joins two different actions, once per pair")
-                seen.add(frozenset((a, b)))
-                together = _units(number(e["together"], "'together'", WEIGHT_QUANTUM / 2, total))
-                if together > min(support[a], support[b]):
-                    raise Invalid(f"'together' ({e['together']}) exceeds the support of {a!r} or {b!r}")
-                first = array(e["first_before"], "'first_before'", 2)
-                first = tuple(number(v, "a 'first_before' count", 0, self.count, integer=True) for v in first)
-                if sum(first) > self.count:
-                    raise Invalid(f"'first_before' counts {list(first)} exceed the {self.count} demonstrations")
-                freq = {}
-                for rel, value in fields(e["frequencies"], (), _RELATION_NAMES, "an object of relation -> frequency").items():
-                    freq[parse_relation(rel).index] = units = _units(number(value, f"frequency {rel!r}", 0, MAX_FREQUENCY))
-                    self.peak = max(self.peak, units)
-                self.edges.append((a, b, together, first, freq))  # type: ignore[arg-type]
-            self.forbidden: set[tuple[str, int, str]] = set()
-            for k, f in enumerate(array(d.get("forbidden", []), "'forbidden'")):
-                item = f"forbidden rule {k}"
-                fields(f, ("from", "relation", "to"))
-                a, b = (checked_name(f[key], repr(key), spaces=True) for key in ("from", "to"))
-                if a == b:
-                    raise Invalid(f"a rule relates two different actions, got {a!r} twice")
-                relation = f["relation"]
-                if not isinstance(relation, str) or relation not in _RELATION_NAMES:
-                    raise Invalid(f"unknown relation {shown(relation)} (known: {', '.join(_RELATION_NAMES)})")
-                self.forbidden.add((a, parse_relation(relation).index, b))
-        except Invalid as e:
-            raise ModelError(f"{where}{item}: {e}") from None
-
-    @staticmethod
-    def _action(value: Any, key: str, support: dict[str, int]) -> str:
-        name = checked_name(value, repr(key), spaces=True)
-        if name not in support:
-            raise Invalid(f"{key!r} names an unknown action {shown(name)}")
-        return name
