@@ -7,7 +7,8 @@ import time
 
 from benchmarks import Row
 from ttm.allen import relate_recursive, relation_matrix
-from ttm.demonstration import Demonstration, Segment, split_action
+from ttm.action import Action
+from ttm.demonstration import Demonstration, Segment
 from ttm.inference import explain, infer
 from ttm.model import TemporalTaskModel
 
@@ -19,7 +20,8 @@ def _demo(rng: random.Random, name: str, n_segments: int, actions: list[str]) ->
         for _ in range(n_segments // 2):
             t += rng.choice([0.0, rng.uniform(0, 0.5)])
             d = rng.uniform(0.2, 2.0)
-            segs.append(Segment(t, t + d, *split_action(rng.choice(actions))))
+            a = Action.parse(rng.choice(actions))
+            segs.append(Segment(t, t + d, a.verb, a.object))
             t += d
         tracks[hand] = tuple(segs)
     return Demonstration(name, tracks)

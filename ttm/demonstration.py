@@ -15,6 +15,7 @@ import warnings
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping
 
+from ttm.action import action_name
 from ttm.errors import InputError
 from ttm.files import Invalid, array, fields, name as checked_name, number, read_json, shown, write_atomic
 
@@ -52,17 +53,6 @@ class DemonstrationError(InputError):
         self.file, self.demo, self.segment, self.reason = file, demo, segment, message
         where = [p for p in (file, demo and f"demonstration {demo!r}", segment) if p]
         super().__init__(": ".join([*where, message]) if where else message)
-
-
-def action_name(verb: str, obj: str | None) -> str:
-    """The model's name of an action: ``"lift soy_milk"``, or just the verb without an object."""
-    return f"{verb} {obj}" if obj else verb
-
-
-def split_action(name: str) -> tuple[str, str | None]:
-    """``"lift soy_milk"`` -> ``("lift", "soy_milk")``; ``"idle"`` -> ``("idle", None)``."""
-    verb, _, obj = name.partition(" ")
-    return verb, (obj or None)
 
 
 @dataclass(frozen=True, order=True)

@@ -7,6 +7,7 @@ from typing import Any
 
 import networkx as nx
 
+from ttm.action import Action, main_object
 from ttm.allen import Relation, parse_relation
 from ttm.errors import InputError
 from ttm.files import Invalid, array, fields, name as checked_name, shown
@@ -54,6 +55,19 @@ class Subtask:
     threads: tuple[tuple[str, ...], ...]
     kind: str
     relations: tuple[FixedRelation, ...] = ()
+
+    @property
+    def object(self) -> str | None:
+        """The object the subtask handles: the one most of its actions handle (ties: the first by name),
+        None when no action has one. Its name is the object most of its own actions handle, those no
+        other subtask shares, made unique (``soy_milk_2``); the two differ only where shared actions
+        outnumber its own."""
+        return main_object(self.typed_actions)
+
+    @property
+    def typed_actions(self) -> tuple[Action, ...]:
+        """Its actions as :class:`~ttm.action.Action` (verb and object)."""
+        return tuple(Action.parse(a) for a in self.actions)
 
     def relation(self, a: str, b: str) -> Relation | None:
         """The fixed relation of action ``a`` to action ``b``, or None."""

@@ -10,7 +10,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from ttm.allen import RELATIONS
-from ttm.demonstration import Demonstration, Segment, split_action
+from ttm.action import Action
+from ttm.demonstration import Demonstration, Segment
 from ttm.errors import InputError
 from ttm.files import at, number
 from ttm.structure import FixedRelation
@@ -190,6 +191,6 @@ def _corrupt(d: Demonstration, noise: Noise, rng: np.random.Generator, vocabular
             continue
         a, b = gaps[int(rng.integers(len(gaps)))]
         start = float(rng.uniform(a + 0.1, b - length - 0.1))
-        verb, obj = split_action(vocabulary[int(rng.integers(len(vocabulary)))])
-        tracks[track] = tuple(sorted(segs + (Segment(round(start, 3), round(start + length, 3), verb, obj),)))
+        spurious = Action.parse(vocabulary[int(rng.integers(len(vocabulary)))])
+        tracks[track] = tuple(sorted(segs + (Segment(round(start, 3), round(start + length, 3), spurious.verb, spurious.object),)))
     return Demonstration(d.name, tracks, d.weight)

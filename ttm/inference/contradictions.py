@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ttm.action import Action
 from ttm.allen import Relation
-from ttm.demonstration import split_action
 from ttm.inference.concurrency import CONCURRENCY_GROUPS
 from ttm.inference.params import InferenceParams
 from ttm.model import ModelArrays
@@ -54,7 +54,7 @@ def remove_contradictions(arrays: ModelArrays, params: InferenceParams = Inferen
     mostly = (both > 0) & (both >= p.precedence_share * total) & ~(concurrent_share > p.dominance)
     return Precedences(
         actions=names,
-        objects=tuple(split_action(n)[1] for n in names),
+        objects=tuple(Action.parse(n).object for n in names),
         left_out=left_out,
         forbidden=a.forbidden,
         frequencies=f,

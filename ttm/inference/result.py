@@ -7,8 +7,8 @@ from typing import Mapping
 
 import numpy as np
 
+from ttm.action import Action, main_object
 from ttm.allen import Relation
-from ttm.demonstration import split_action
 from ttm.inference.order import demonstrated_order
 from ttm.structure import FixedRelation, Subtask, TaskStructure, subtask_kind
 from ttm.trace import ComponentTrace, Pair, Precedences
@@ -66,11 +66,9 @@ def _subtask(part: ComponentTrace, k: int, sid: str, name: str, relations: dict[
 
 
 def _name(pre: Precedences, m: frozenset[int], counts: Counter[int]) -> str:
-    own = [i for i in m if counts[i] == 1] or list(m)
-    objects = Counter(pre.objects[i] for i in own if pre.objects[i])
-    if objects:
-        return min(objects, key=lambda o: (-objects[o], o))
-    return min(split_action(pre.actions[i])[0] for i in own)
+    """The object most of the subtask's own actions handle (those no other subtask shares), else the first verb."""
+    own = [Action.parse(pre.actions[i]) for i in m if counts[i] == 1] or [Action.parse(pre.actions[i]) for i in m]
+    return main_object(own) or min(a.verb for a in own)
 
 
 def _unique_names(names: list[str]) -> list[str]:

@@ -11,7 +11,8 @@ from typing import Any, Sequence
 import networkx as nx
 
 from ttm.allen import DEFAULT_MARGIN, Relation, parse_relation
-from ttm.demonstration import MAX_TIME, action_name
+from ttm.action import action_name
+from ttm.demonstration import MAX_TIME
 from ttm.errors import SpecError
 from ttm.files import array, at, fields, name as checked_name, number, read_json, shown
 from ttm.structure import FixedRelation
