@@ -12,6 +12,21 @@ SIDES = ("right", "left")
 JOINTS = tuple(f"j{i}" for i in range(1, 8))
 #: Largest distance between the finger pads (m): each finger travels 0..0.105.
 MAX_OPENING = 0.21
+#: The robot's keyframes (``assets/robot.xml``): the ready posture, the IK's null-space target, and the park
+#: posture, where the arms start and an idle arm waits.
+READY, PARK = "ready", "park"
+
+
+def key_id(model: mujoco.MjModel, name: str) -> int:
+    """The id of keyframe ``name`` of the robot.
+
+    Raises:
+        KeyError: when the model has no such keyframe.
+    """
+    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, name)
+    if i < 0:
+        raise KeyError(f"the robot model has no keyframe {name!r}")
+    return i
 
 
 @dataclass(frozen=True)
@@ -67,13 +82,10 @@ def arm_index(model: mujoco.MjModel, side: str) -> ArmIndex:
     for b in range(model.nbody):  # bodies are numbered after their parents
         if model.body_parentid[b] in bodies:
             bodies.add(b)
-    def numeric(name: str) -> np.ndarray:
-        adr = model.numeric_adr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, name)]
-        return model.numeric_data[adr : adr + 7].copy()
-
+    qpos = model.jnt_qposadr[joints]
     return ArmIndex(
         side=side,
-        qpos=model.jnt_qposadr[joints].copy(),
+        qpos=qpos.copy(),
         dofs=model.jnt_dofadr[joints].copy(),
         actuators=np.array([aid(n) for n in JOINTS]),
         fingers=np.array([aid("finger_l"), aid("finger_r")]),
@@ -86,6 +98,6 @@ def arm_index(model: mujoco.MjModel, side: str) -> ArmIndex:
         bodies=frozenset(bodies),
         lower=model.jnt_range[joints, 0].copy(),
         upper=model.jnt_range[joints, 1].copy(),
-        rest=numeric(f"ready_{side}"),
-        park=numeric(f"park_{side}"),
+        rest=model.key_qpos[key_id(model, READY)][qpos].copy(),
+        park=model.key_qpos[key_id(model, PARK)][qpos].copy(),
     )

@@ -10,8 +10,8 @@ import numpy as np
 from robot_sim import container
 from robot_sim.arm import SIDES
 from robot_sim.control import ArmController
+from robot_sim.geometry import rects_overlap
 from robot_sim.perception import HeadCamera, Observation
-from robot_sim.scene import _rects_overlap as rects_overlap
 from robot_sim.world import World
 
 #: Control ticks per second: IK and skill decisions run at this rate, physics at 1 / timestep (500 Hz).

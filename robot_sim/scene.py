@@ -31,10 +31,9 @@ from dataclasses import dataclass
 from typing import Any
 from xml.etree import ElementTree
 
+from robot_sim.geometry import OVERLAP_TOLERANCE, rects_overlap
 from robot_sim.jsonfile import Invalid, number, read_json, shown
 
-#: Overlaps smaller than this (metres) are contact, not interpenetration.
-OVERLAP_TOLERANCE = 1e-3
 #: Lengths and positions lie within +-1 km: far beyond a robot's table, and exact in the physics.
 MAX_COORDINATE = 1000.0
 #: Object masses (kg): from 1 g, so that MuJoCo's inertias stay far above its minimum (1e-15), to 100 kg, far
@@ -274,7 +273,7 @@ def validate(scene: Scene) -> None:
     placed = scene.placements()
     t = scene.table
     body = _robot_body(scene.robot)
-    if _rects_overlap(body, (t.centre, t.size, 0.0)):
+    if rects_overlap(body, (t.centre, t.size, 0.0)):
         raise SceneError(f"{src}: robot: its base {list(scene.robot.base)} puts its body inside the table")
     _check_joints(scene.robot, src)
     for o in scene.objects:
@@ -285,7 +284,7 @@ def validate(scene: Scene) -> None:
                 raise SceneError(f"{src}: object {o.name!r}: its centre is not over {o.on!r} (offset {list(o.offset)})")
         p = placed[o.name]
         x, y, _ = p.position
-        if _rects_overlap(body, ((x, y), o.size[:2], p.yaw)):
+        if rects_overlap(body, ((x, y), o.size[:2], p.yaw)):
             raise SceneError(f"{src}: object {o.name!r}: at ({x:.3f}, {y:.3f}) it is inside the robot's body")
         c, s_ = abs(math.cos(p.yaw)), abs(math.sin(p.yaw))
         round_ = o.shape == "cylinder"
@@ -299,7 +298,7 @@ def validate(scene: Scene) -> None:
     box_rect = (b.centre, (b.outer_size[0], b.outer_size[1]), 0.0)
     rects = {o.name: ((placed[o.name].position[0], placed[o.name].position[1]), o.size[:2], placed[o.name].yaw) for o in scene.objects}
     for o in scene.objects:
-        if _rects_overlap(rects[o.name], box_rect):
+        if rects_overlap(rects[o.name], box_rect):
             raise SceneError(f"{src}: object {o.name!r} overlaps the box")
     for i, a in enumerate(scene.objects):
         za = placed[a.name].position[2]
@@ -307,7 +306,7 @@ def validate(scene: Scene) -> None:
             zb = placed[b_.name].position[2]
             if abs(za - zb) + OVERLAP_TOLERANCE >= (a.size[2] + b_.size[2]) / 2:
                 continue  # one lies above the other
-            if _rects_overlap(rects[a.name], rects[b_.name]):
+            if rects_overlap(rects[a.name], rects[b_.name]):
                 raise SceneError(f"{src}: objects {a.name!r} and {b_.name!r} overlap")
 
 
@@ -345,22 +344,6 @@ def _torso() -> tuple[tuple[tuple[float, float], tuple[float, float]], dict[str,
     ranges = {j.get("name"): tuple(float(v) for v in j.get("range").split()) for j in root.iter("joint") if j.get("name") and j.get("range")}
     limits = {side: [ranges[f"{side[0]}_j{k}"] for k in range(1, 8)] for side in ("right", "left")}
     return ((min(xs), max(xs)), (min(ys), max(ys))), limits  # type: ignore[return-value]
-
-
-def _rects_overlap(a, b) -> bool:
-    """Separating-axis test of two rotated rectangles ``((cx, cy), (sx, sy), yaw)`` beyond the tolerance."""
-    (ca, sa, ya), (cb, sb, yb) = a, b
-    axes = [(math.cos(ya), math.sin(ya)), (-math.sin(ya), math.cos(ya)), (math.cos(yb), math.sin(yb)), (-math.sin(yb), math.cos(yb))]
-    d = (cb[0] - ca[0], cb[1] - ca[1])
-
-    def radius(size, yaw, ax):
-        ux, uy = math.cos(yaw), math.sin(yaw)
-        return size[0] / 2 * abs(ux * ax[0] + uy * ax[1]) + size[1] / 2 * abs(-uy * ax[0] + ux * ax[1])
-
-    for ax in axes:
-        if abs(d[0] * ax[0] + d[1] * ax[1]) + OVERLAP_TOLERANCE >= radius(sa, ya, ax) + radius(sb, yb, ax):
-            return False
-    return True
 
 
 def _numbers(value: Any, n: int | tuple[int, ...], where: str, positive: bool = False) -> tuple[float, ...]:

@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 
 from robot_sim import container
-from robot_sim.arm import SIDES, ArmIndex, arm_index
+from robot_sim.arm import PARK, SIDES, ArmIndex, arm_index, key_id
 from robot_sim.scene import Scene, SceneError
 
 ROBOT_XML = pathlib.Path(__file__).parent / "assets" / "robot.xml"
@@ -16,8 +16,6 @@ ROBOT_XML = pathlib.Path(__file__).parent / "assets" / "robot.xml"
 WORLD_CONTYPE, WORLD_CONAFFINITY = 1, 3
 #: Objects slide a little less than the finger pads (1.5) grip.
 OBJECT_FRICTION = (1.0, 0.005, 0.0001)
-#: Finger travel (each, m) at the start: half open.
-START_FINGER = 0.05
 
 
 def _look_at(pos: np.ndarray, target: np.ndarray) -> list[float]:
@@ -97,18 +95,19 @@ class World:
     """
 
     def __init__(self, scene: Scene, settle: float = 0.3):
-        """Build the model, put the arms in their start posture and let the objects settle for ``settle`` s."""
+        """Build the model, put the arms in their start posture (the robot's ``park`` keyframe, fingers half
+        open, unless the scene gives one) and let the objects settle for ``settle`` s."""
         self.scene = scene
         self.model = build_spec(scene).compile()
         self.data = mujoco.MjData(self.model)
         self.arms: dict[str, ArmIndex] = {side: arm_index(self.model, side) for side in SIDES}
+        mujoco.mj_resetDataKeyframe(self.model, self.data, key_id(self.model, PARK))  # the objects as placed
         for side, arm in self.arms.items():
             start = getattr(scene.robot, side)
-            q = arm.park if start is None else np.clip(np.array(start), arm.lower, arm.upper)
-            self.data.qpos[arm.qpos] = q
-            self.data.ctrl[arm.actuators] = q
-            self.data.qpos[arm.finger_qpos] = START_FINGER
-            self.data.ctrl[arm.fingers] = START_FINGER
+            if start is not None:
+                q = np.clip(np.array(start), arm.lower, arm.upper)
+                self.data.qpos[arm.qpos] = q
+                self.data.ctrl[arm.actuators] = q
         mujoco.mj_forward(self.model, self.data)
         self.step(round(settle / self.model.opt.timestep))
 

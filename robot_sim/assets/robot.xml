@@ -14,7 +14,8 @@
     <default class="robot">
       <geom group="1" contype="0" conaffinity="0" rgba="0.72 0.74 0.78 1" density="800"/>
       <joint damping="4" armature="0.05"/>
-      <position kp="600" kv="40" forcerange="-150 150"/>
+      <!-- servo targets are limited to the joint's range -->
+      <position kp="600" kv="40" forcerange="-150 150" inheritrange="1"/>
       <default class="hand">
         <geom contype="2" conaffinity="1" rgba="0.25 0.27 0.3 1" density="600"/>
       </default>
@@ -122,16 +123,20 @@
     </body>
   </worldbody>
 
-  <custom>
+  <!-- qpos and ctrl: right arm j1..j7, its two fingers, then the left arm and its fingers (mirrored);
+       the fingers half open (0.05 m each). The world adds the scene's objects after these joints. -->
+  <keyframe>
     <!-- the ready posture (and the IK's null-space target): grippers pointing down at (0.45, -+0.32, 0.92),
          upper arms hanging, forearms raised forward -->
-    <numeric name="ready_right" data="1.42 -0.12 0.16 -1.90 0.10 2.07 -0.13"/>
-    <numeric name="ready_left" data="1.42 0.12 -0.16 -1.90 -0.10 2.07 0.13"/>
-    <!-- the park posture, where an idle arm waits out of the other's way: grippers pointing down at
-         (0.22, -+0.48, 0.97), beside the torso, over the near edge of the table -->
-    <numeric name="park_right" data="1.941 -0.264 0.910 -2.249 0.543 2.143 -0.537"/>
-    <numeric name="park_left" data="1.941 0.264 -0.910 -2.249 -0.543 2.143 0.537"/>
-  </custom>
+    <key name="ready"
+         qpos="1.42 -0.12 0.16 -1.90 0.10 2.07 -0.13 0.05 0.05  1.42 0.12 -0.16 -1.90 -0.10 2.07 0.13 0.05 0.05"
+         ctrl="1.42 -0.12 0.16 -1.90 0.10 2.07 -0.13 0.05 0.05  1.42 0.12 -0.16 -1.90 -0.10 2.07 0.13 0.05 0.05"/>
+    <!-- the park posture, where the arms start and an idle arm waits out of the other's way: grippers
+         pointing down at (0.22, -+0.48, 0.97), beside the torso, over the near edge of the table -->
+    <key name="park"
+         qpos="1.941 -0.264 0.910 -2.249 0.543 2.143 -0.537 0.05 0.05  1.941 0.264 -0.910 -2.249 -0.543 2.143 0.537 0.05 0.05"
+         ctrl="1.941 -0.264 0.910 -2.249 0.543 2.143 -0.537 0.05 0.05  1.941 0.264 -0.910 -2.249 -0.543 2.143 0.537 0.05 0.05"/>
+  </keyframe>
 
   <actuator>
     <position name="r_j1" class="robot" joint="r_j1"/>
