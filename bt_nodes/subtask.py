@@ -32,7 +32,7 @@ import py_trees
 from bt_nodes.hands import DEFAULT_ARMS, HandSlot, Thread
 from bt_nodes.selector import AdmissibleSubtaskSelector, ConstraintSource, Order
 from bt_nodes.synchronise import Condition, RelationGate, SubtaskParallel, Synchroniser, conditions
-from ttm.demonstration import split_action
+from ttm.action import Action
 from ttm.errors import InputError
 from ttm.structure import Subtask, TaskStructure
 
@@ -64,17 +64,17 @@ def check_skills(structure: TaskStructure, skills: Skills) -> None:
         for s in structure.subtasks
         for thread in s.threads
         for action in thread
-        if split_action(action)[0] not in skills
+        if Action.parse(action).verb not in skills
     ]
     if missing:
         raise MissingSkillError(missing, skills)
 
 
 def _skill(action: str, skills: Skills, hand: HandSlot) -> py_trees.behaviour.Behaviour:
-    verb, obj = split_action(action)
-    behaviour = skills[verb](action, obj, hand)
+    typed = Action.parse(action)
+    behaviour = skills[typed.verb](action, typed.object, hand)
     if not isinstance(behaviour, py_trees.behaviour.Behaviour):
-        raise TypeError(f"the skill for {verb!r} returned {type(behaviour).__name__} for {action!r}, not a py_trees Behaviour")
+        raise TypeError(f"the skill for {typed.verb!r} returned {type(behaviour).__name__} for {action!r}, not a py_trees Behaviour")
     return behaviour
 
 
