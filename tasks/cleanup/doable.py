@@ -7,7 +7,6 @@ import typing
 
 import networkx as nx
 
-from ttm.demonstration import split_action
 from ttm.errors import InputError
 from ttm.structure import TaskStructure
 
@@ -27,7 +26,7 @@ class MissingObjects(InputError):
 
 def objects_of(structure: TaskStructure, subtask_id: str) -> set[str]:
     """The objects the actions of one subtask handle."""
-    return {obj for a in structure.subtask(subtask_id).actions if (obj := split_action(a)[1])}
+    return {a.object for a in structure.subtask(subtask_id).typed_actions if a.object}
 
 
 def doable(structure: TaskStructure, scene_objects: typing.Collection[str], skip_missing: bool = False) -> TaskStructure:

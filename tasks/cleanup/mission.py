@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import dataclasses
 import random
-from collections import Counter
 import time
 import typing
 
@@ -25,10 +24,10 @@ from robot_sim.scene import Scene
 from robot_sim.world import World
 from tasks.cleanup.doable import doable
 from tasks.cleanup.skills import SkillEvent, skill_library
-from ttm.demonstration import Demonstration, split_action
+from ttm.demonstration import Demonstration
 from ttm.inference import infer
 from ttm.model import TemporalTaskModel
-from ttm.structure import Subtask, TaskStructure
+from ttm.structure import TaskStructure
 
 #: Simulated seconds after which an unfinished mission fails.
 MAX_SIM_TIME = 120.0
@@ -121,13 +120,7 @@ def jitter(scene: Scene, seed: int | None, amount: float = JITTER) -> Scene:
 
 def dropped(structure: TaskStructure) -> set[str]:
     """The objects the task puts into the box: those of its ``drop`` actions."""
-    return {obj for s in structure.subtasks for verb, obj in map(split_action, s.actions) if verb == "drop" and obj}
-
-
-def _object_of(subtask: Subtask) -> str:
-    """The object most of the subtask's actions handle (its name, unless names had to be made unique)."""
-    objects = Counter(o for o in (split_action(a)[1] for a in subtask.actions) if o)
-    return min(objects, key=lambda o: (-objects[o], o)) if objects else subtask.name
+    return {a.object for s in structure.subtasks for a in s.typed_actions if a.verb == "drop" and a.object}
 
 
 def attempts(selector: AdmissibleSubtaskSelector, structure: TaskStructure, events: typing.Sequence[SkillEvent], start: float) -> list[Attempt]:
@@ -136,7 +129,7 @@ def attempts(selector: AdmissibleSubtaskSelector, structure: TaskStructure, even
     The arm of an attempt is the arm of the last skill of that subtask that ended during it.
     """
     actions = {s.name: frozenset(s.actions) for s in structure.subtasks}
-    objects = {s.name: _object_of(s) for s in structure.subtasks}
+    objects = {s.name: s.object or s.name for s in structure.subtasks}
     out = []
     for a in selector.history:
         during = [e for e in events if e.action in actions[a.child] and a.start_time <= e.sim_time <= a.end_time]
@@ -203,7 +196,7 @@ def run_mission(
     structure = doable(learned, scene.names, skip_missing)
     boxed = dropped(structure) & set(robot.world.scene.names)
     postconditions = {  # a subtask whose object lies in the box is done, whoever put it there
-        s.name: (lambda o=_object_of(s): robot.world.in_box(o)) for s in structure.subtasks if _object_of(s) in boxed
+        s.name: (lambda o=s.object: robot.world.in_box(o)) for s in structure.subtasks if s.object in boxed
     }
     root = build_tree(structure, library, name="clean up", done_when=postconditions, clock=lambda: robot.time)
     if on_plan:

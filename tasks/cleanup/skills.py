@@ -30,7 +30,7 @@ from robot_sim import reasons
 from robot_sim import skills as sim_skills
 from robot_sim.reach import reach
 from robot_sim.robot import Robot
-from ttm.demonstration import split_action
+from ttm.action import Action
 
 _STATUS = {
     sim_skills.Status.RUNNING: Status.RUNNING,
@@ -168,7 +168,7 @@ def skill_library(robot: Robot, events: list[SkillEvent]) -> dict[str, typing.Ca
     def factory(make, ranks: bool):
         def build(action: str, obj: str | None, hand) -> py_trees.behaviour.Behaviour:
             if not obj:  # found when the tree is built, not when the robot looks for nothing
-                raise TreeBuildError(f"{action!r}: the robot's {split_action(action)[0]} needs an object (\"lift soy_milk\")")
+                raise TreeBuildError(f"{action!r}: the robot's {Action.parse(action).verb} needs an object (\"lift soy_milk\")")
             if ranks and hand is not None:
                 # the thread's later actions are built after this one: ask at run time whether it drops
                 hand.rank = lambda arms, slot=hand, o=obj: chooser.rank(o, slot_drops(slot, o), arms)
