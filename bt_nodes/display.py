@@ -44,7 +44,7 @@ from py_trees.common import Status
 from bt_nodes.selector import AdmissibleSubtaskSelector
 from bt_nodes.ticklog import snapshot
 from ttm.files import write_atomic
-from ttm.render import quote
+from ttm.dot import quote
 
 Record = dict[str, typing.Any]
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from ttm.allen import RELATIONS, Relation
 from ttm.errors import InputError
-from ttm.structure import TaskStructure
+from ttm.structure import FixedRelation, TaskStructure
 
 if TYPE_CHECKING:
     from ttm.inference import InferenceParams
@@ -195,6 +195,36 @@ class InferenceTrace:
     def left_out(self) -> dict[str, str]:
         """Actions below the support threshold, with the reason."""
         return dict(self.structure.left_out)
+
+
+@dataclass(frozen=True)
+class StepsSummary:
+    """What steps 1-3 did over all components, by action name (steps 4-5 are the structure): what the
+    text and DOT views of the steps show (:func:`ttm.text.steps_text`, :func:`ttm.dot.steps_dot`)."""
+
+    actions: tuple[str, ...]
+    precedence_pairs: int
+    removed: tuple[tuple[str, str], ...]
+    threads: tuple[tuple[str, ...], ...]
+    meets: tuple[FixedRelation, ...]
+    concurrency: tuple[FixedRelation, ...]
+    discarded: tuple[FixedRelation, ...]
+
+    @classmethod
+    def of(cls, trace: InferenceTrace) -> "StepsSummary":
+        actions, threads, meets, concurrency, discarded, pairs = [], [], [], [], [], 0
+        for c in trace.components:
+            name, chained = c.precedences.actions, c.threads.network.fixed
+            actions += name
+            pairs += int(np.triu(c.precedences.mostly | c.precedences.mostly.T, 1).sum())
+            heads = [i for i in range(len(name)) if i not in c.threads.predecessor]
+            threads += [tuple(name[i] for i in c.threads.thread(h)) for h in heads]
+            for (i, j), r in c.fixed.network.fixed.items():
+                (meets if (i, j) in chained else concurrency).append(FixedRelation(name[i], r, name[j]).basic())
+            discarded += [FixedRelation(name[i], r, name[j]) for i, r, j in c.fixed.discarded]
+        by_pair = lambda f: (f.source, f.target)  # noqa: E731
+        return cls(tuple(sorted(actions)), pairs, trace.structure.removed_precedences, tuple(sorted(threads)),
+                   tuple(sorted(meets, key=by_pair)), tuple(sorted(concurrency, key=by_pair)), tuple(discarded))
 
 
 def explanation(trace: InferenceTrace, a: str, b: str) -> str:

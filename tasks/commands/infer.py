@@ -7,11 +7,12 @@ import argparse
 import dataclasses
 import json
 
+from ttm.dot import steps_dot, structure_dot
 from ttm.files import check_output, write_output
 from ttm.inference import InferenceParams, explain, infer_with_trace
 from ttm.model import TemporalTaskModel
-from ttm.render import steps_dot, steps_text, structure_dot, structure_text
 from ttm.structure import TaskStructure
+from ttm.text import steps_text, structure_text
 
 from tasks.cli import UsageError
 

@@ -10,7 +10,7 @@ import pytest
 from ttm.demonstration import load_demonstrations
 from ttm.inference import infer
 from ttm.model import TemporalTaskModel
-from ttm.render import structure_dot
+from ttm.dot import structure_dot
 
 MUESLI = pathlib.Path(__file__).parents[2] / "tasks" / "muesli" / "demonstrations"
 

@@ -1,8 +1,8 @@
-"""One DOT quoting function (``ttm.render.quote``) for every DOT writer: a name cannot break the file."""
+"""One DOT quoting function (``ttm.dot.quote``) for every DOT writer: a name cannot break the file."""
 
 import pytest
 
-from ttm.render import quote, structure_dot
+from ttm.dot import quote, structure_dot
 from ttm.structure import Subtask, TaskStructure
 
 

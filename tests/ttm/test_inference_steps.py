@@ -8,6 +8,7 @@ import pytest
 from tests.ttm.structure_cases import datasets
 from ttm.allen import INVERSE_INDEX, Relation
 from ttm.demonstration import Demonstration, Segment
+from ttm.dot import steps_dot
 from ttm.errors import InputError
 from ttm.inference import (
     InferenceParams,
@@ -22,7 +23,7 @@ from ttm.inference import (
     split_subtasks,
 )
 from ttm.model import ModelArrays, TemporalTaskModel
-from ttm.render import steps_dot, steps_text
+from ttm.text import steps_text
 
 P = InferenceParams()
 B, A = Relation.BEFORE, Relation.AFTER
