@@ -5,7 +5,7 @@ and its ground truth), :mod:`robot_sim.arm` (model indices of an arm), :mod:`rob
 squares on ``mj_jacSite``), :mod:`robot_sim.control` (Cartesian moves, gripper), :mod:`robot_sim.perception`
 (head-camera visibility with ``mj_multiRay``), :mod:`robot_sim.robot` (what skills may use),
 :mod:`robot_sim.skills` (``Locate``, ``Lift``, ``Drop`` as non-blocking state machines) and
-:mod:`robot_sim.render` (offscreen frames). The robot itself is ``assets/robot.xml``.
+:mod:`robot_sim.camera_frames` (offscreen camera frames). The robot itself is ``assets/robot.xml``.
 
 Usage::
 

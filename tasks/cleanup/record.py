@@ -60,7 +60,7 @@ def open_renderers(model, cameras: typing.Sequence[tuple[str, int, int]], flag: 
     with warnings.catch_warnings(record=True) as said:  # GLFW's complaints, folded into the one line below
         warnings.simplefilter("always")
         try:
-            from robot_sim.render import FrameRenderer
+            from robot_sim.camera_frames import FrameRenderer
 
             return {name: FrameRenderer(model, name, w, h) for name, w, h in cameras}
         except KeyError:
