@@ -24,7 +24,7 @@ admissible order and their marks::
 * :func:`text`: the unicode view (with status and feedback) of a replay of the snapshot;
 * :func:`dot`: Graphviz DOT in py_trees' shapes and colours, the border showing the status, with the
   precedence DAG drawn as dashed blue edges between the composite's children;
-* :func:`render`: a ``.dot`` file, or ``.svg``/``.png`` through Graphviz' ``dot`` program
+* :func:`draw`: the drawing in a ``.dot`` file, or ``.svg``/``.png`` through Graphviz' ``dot`` program
   (``apt-get install graphviz``).
 """
 
@@ -220,7 +220,7 @@ def dot(tree: py_trees.behaviour.Behaviour | Record) -> str:
     return "\n".join(lines) + "\n"
 
 
-def render(tree: py_trees.behaviour.Behaviour | Record, path: str | os.PathLike) -> pathlib.Path:
+def draw(tree: py_trees.behaviour.Behaviour | Record, path: str | os.PathLike) -> pathlib.Path:
     """Write the tree as ``.dot``, ``.svg`` or ``.png`` (by the suffix of ``path``), atomically.
 
     Raises:

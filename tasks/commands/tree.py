@@ -50,7 +50,7 @@ def run_render(args: argparse.Namespace) -> int:
     check_output(args.output, "-o", [args.log])
     record = _record(args)
     try:
-        display.render(record, args.output)
+        display.draw(record, args.output)
     except RuntimeError as e:  # no Graphviz, or dot failed
         raise UsageError(str(e)) from None
     return 0
