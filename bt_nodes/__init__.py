@@ -3,12 +3,12 @@
 Embed :class:`AdmissibleSubtaskSelector` in any tree, or build the whole task with :func:`build_tree`.
 
 Modules: :mod:`bt_nodes.selector` (the selector and its blackboard records), :mod:`bt_nodes.subtask`
-(subtask subtrees, :func:`build_tree`, the skill interface), :mod:`bt_nodes.hands` (run-time arm
-allocation), :mod:`bt_nodes.synchronise` (fixed relations between threads at run time),
-:mod:`bt_nodes.display` (text and DOT views) and :mod:`bt_nodes.ticklog` (the JSON-lines tick log).
+(subtask subtrees: :class:`Thread`, :func:`subtask_tree`; :func:`build_tree`, the skill interface),
+:mod:`bt_nodes.hands` (run-time arm allocation), :mod:`bt_nodes.synchronise` (fixed relations between
+threads at run time), :mod:`bt_nodes.display` (text and DOT views) and :mod:`bt_nodes.ticklog` (the JSON-lines tick log).
 """
 
-from bt_nodes.hands import DEFAULT_ARMS, HANDS_NAMESPACE, AcquireHand, ArmChoice, HandSlot, Thread
+from bt_nodes.hands import DEFAULT_ARMS, HANDS_NAMESPACE, AcquireHand, ArmChoice, HandSlot
 from bt_nodes.selector import (
     BLACKBOARD_NAMESPACE,
     WAIT_REASONS,
@@ -17,7 +17,7 @@ from bt_nodes.selector import (
     Attempt,
     default_namespace,
 )
-from bt_nodes.subtask import MissingSkillError, TreeBuildError, build_tree, check_skills, subtask_tree
+from bt_nodes.subtask import MissingSkillError, Thread, TreeBuildError, build_tree, check_skills, subtask_tree
 from bt_nodes.synchronise import RelationGate, SubtaskParallel, Synchroniser
 from bt_nodes.ticklog import TickLogVisitor, read_tick_log, snapshot
 

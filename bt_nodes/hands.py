@@ -2,9 +2,9 @@
 
 The task model abstracts hands away (DESIGN.md), so the tree decides them at run time. A
 :class:`HandSlot` is what a skill factory receives as ``hand``: a placeholder, empty when the tree is
-built, that holds the arm while its thread runs. A thread is a :class:`Thread` (a memory Sequence) whose
+built, that holds the arm while its thread runs. A thread is a :class:`~bt_nodes.subtask.Thread` (a memory Sequence) whose
 first child, :class:`AcquireHand`, takes a free arm (waiting, RUNNING, while none is free) and whose
-``terminate`` gives it back, whatever the outcome. A skill that must use a given arm says so when it is
+``terminate`` gives it back (:func:`release_hand`), whatever the outcome. A skill that must use a given arm says so when it is
 built (``hand.prefer = "left"``); a skill that picks its own arm may ignore the slot.
 
 Arms are chosen at run time by a skill library that knows its robot: when it builds a thread's skills it
@@ -68,7 +68,8 @@ class HandSlot:
         return f"HandSlot({self.label!r}, side={self.side!r})"
 
 
-def _hand_table(behaviour: py_trees.behaviour.Behaviour) -> py_trees.blackboard.Client:
+def hand_table(behaviour: py_trees.behaviour.Behaviour) -> py_trees.blackboard.Client:
+    """The behaviour's client of the hand table, with write access."""
     client = behaviour.attach_blackboard_client(name=behaviour.name, namespace=HANDS_NAMESPACE)
     client.register_key("holders", access=Access.WRITE)
     return client
@@ -95,7 +96,7 @@ class AcquireHand(py_trees.behaviour.Behaviour):
     def __init__(self, slot: HandSlot, name: str = "acquire hand"):
         super().__init__(name=name)
         self.slot = slot
-        self._table = _hand_table(self)
+        self._table = hand_table(self)
 
     def update(self) -> Status:
         """Hold an arm, or say which arms are busy and with what."""
@@ -124,33 +125,14 @@ class AcquireHand(py_trees.behaviour.Behaviour):
         return Status.RUNNING
 
 
-class Thread(py_trees.composites.Sequence):
-    """One thread of a subtask: acquire an arm, run the actions in order, give the arm back.
-
-    Args:
-        name: the behaviour name.
-        slot: the hand slot its skills were built with.
-        actions: the skill behaviours, in order.
-
-    Its arm-taking child is named ``acquire hand (<slot label>)``, so every behaviour of a tree has its
-    own name (and py_trees' blackboard views tell the writers of the hand table apart). On FAILURE its
-    feedback message is the failing child's.
-    """
-
-    def __init__(self, name: str, slot: HandSlot, actions: typing.Sequence[py_trees.behaviour.Behaviour]):
-        super().__init__(name=name, memory=True, children=[AcquireHand(slot, name=f"acquire hand ({slot.label})"), *actions])
-        self.slot = slot
-        self._table = _hand_table(self)
-
-    def terminate(self, new_status: Status) -> None:
-        """Pass a failure's reason up; release the arm on any outcome (done, failed or halted)."""
-        if new_status == Status.FAILURE and self.current_child is not None:
-            self.feedback_message = self.current_child.feedback_message
-        side = self.slot.side
-        if side is None:
-            return
-        holders = _holders(self._table, self.slot.arms)
-        if holders.get(side) == self.slot.label:
-            holders[side] = None
-            self._table.set("holders", holders)
-        self.slot.side = None
+def release_hand(table: py_trees.blackboard.Client, slot: HandSlot) -> None:
+    """Give the slot's arm back (when the slot still holds it) and empty the slot; a thread's ``terminate``
+    calls it on any outcome (done, failed or halted)."""
+    side = slot.side
+    if side is None:
+        return
+    holders = _holders(table, slot.arms)
+    if holders.get(side) == slot.label:
+        holders[side] = None
+        table.set("holders", holders)
+    slot.side = None

@@ -13,7 +13,7 @@ Skill behaviours follow the py_trees lifecycle: ``initialise`` starts the work, 
 ``terminate(INVALID)`` cancels it, and ``feedback_message`` says what happens and, on FAILURE, why (the
 selector records it as the reason, e.g. ``"not visible"``).
 
-A unimanual subtask becomes a :class:`~bt_nodes.hands.Thread` (a memory Sequence: acquire an arm, then
+A unimanual subtask becomes a :class:`Thread` (a memory Sequence: acquire an arm, then
 the thread's actions); a subtask with more threads a :class:`~bt_nodes.synchronise.SubtaskParallel` of
 threads, each action bound by a fixed relation to another thread wrapped in a
 :class:`~bt_nodes.synchronise.RelationGate`. Every subtask subtree is named by the subtask's name, so
@@ -28,8 +28,9 @@ import typing
 
 import networkx as nx
 import py_trees
+from py_trees.common import Status
 
-from bt_nodes.hands import DEFAULT_ARMS, HandSlot, Thread
+from bt_nodes.hands import DEFAULT_ARMS, AcquireHand, HandSlot, hand_table, release_hand
 from bt_nodes.selector import AdmissibleSubtaskSelector, ConstraintSource, Order
 from bt_nodes.synchronise import Condition, RelationGate, SubtaskParallel, Synchroniser, conditions
 from ttm.action import Action
@@ -55,6 +56,31 @@ class MissingSkillError(TreeBuildError, LookupError):
 
     def __str__(self) -> str:
         return str(self.args[0])
+
+
+class Thread(py_trees.composites.Sequence):
+    """One thread of a subtask: acquire an arm, run the actions in order, give the arm back.
+
+    Args:
+        name: the behaviour name.
+        slot: the hand slot its skills were built with.
+        actions: the skill behaviours, in order.
+
+    Its arm-taking child is named ``acquire hand (<slot label>)``, so every behaviour of a tree has its
+    own name (and py_trees' blackboard views tell the writers of the hand table apart). On FAILURE its
+    feedback message is the failing child's.
+    """
+
+    def __init__(self, name: str, slot: HandSlot, actions: typing.Sequence[py_trees.behaviour.Behaviour]):
+        super().__init__(name=name, memory=True, children=[AcquireHand(slot, name=f"acquire hand ({slot.label})"), *actions])
+        self.slot = slot
+        self._table = hand_table(self)
+
+    def terminate(self, new_status: Status) -> None:
+        """Pass a failure's reason up; release the arm on any outcome (done, failed or halted)."""
+        if new_status == Status.FAILURE and self.current_child is not None:
+            self.feedback_message = self.current_child.feedback_message
+        release_hand(self._table, self.slot)
 
 
 def check_skills(structure: TaskStructure, skills: Skills) -> None:

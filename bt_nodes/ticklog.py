@@ -7,7 +7,7 @@ Each line is one record in py_trees_js' snapshot shape, plus the tick number::
      "behaviours": {"<id>": {"id": "<id>", "name": "soy_milk", "status": "RUNNING",
                              "message": "soy_milk running", "colour": "#FFA500",
                              "children": ["<id>", ...],
-                             "data": {"Type": "bt_nodes.hands.Thread", "Kind": "sequence",
+                             "data": {"Type": "bt_nodes.subtask.Thread", "Kind": "sequence",
                                       "Feedback": "...", "Memory": true}}}}
 
 Ids are the behaviours' uuids as strings; ``message`` (also ``data.Feedback``, where py_trees_js shows
