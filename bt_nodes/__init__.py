@@ -4,8 +4,9 @@ Embed :class:`AdmissibleSubtaskSelector` in any tree, or build the whole task wi
 
 Modules: :mod:`bt_nodes.selector` (the selector and its blackboard records), :mod:`bt_nodes.subtask`
 (subtask subtrees: :class:`Thread`, :func:`subtask_tree`; :func:`build_tree`, the skill interface),
-:mod:`bt_nodes.hands` (run-time arm allocation), :mod:`bt_nodes.synchronise` (fixed relations between
-threads at run time), :mod:`bt_nodes.display` (text and DOT views) and :mod:`bt_nodes.ticklog` (the JSON-lines tick log).
+:mod:`bt_nodes.hands` (run-time arm allocation), :mod:`bt_nodes.shared` (actions several subtasks
+share), :mod:`bt_nodes.synchronise` (fixed relations between threads at run time), :mod:`bt_nodes.display`
+(text and DOT views) and :mod:`bt_nodes.ticklog` (the JSON-lines tick log).
 """
 
 from bt_nodes.hands import DEFAULT_ARMS, HANDS_NAMESPACE, AcquireHand, ArmChoice, HandSlot
@@ -17,6 +18,7 @@ from bt_nodes.selector import (
     Attempt,
     default_namespace,
 )
+from bt_nodes.shared import Occurrence, RunOnce
 from bt_nodes.subtask import MissingSkillError, Thread, TreeBuildError, build_tree, check_skills, subtask_tree
 from bt_nodes.synchronise import RelationGate, SubtaskParallel, Synchroniser
 from bt_nodes.ticklog import TickLogVisitor, read_tick_log, snapshot
@@ -32,7 +34,9 @@ __all__ = [
     "HANDS_NAMESPACE",
     "HandSlot",
     "MissingSkillError",
+    "Occurrence",
     "RelationGate",
+    "RunOnce",
     "SubtaskParallel",
     "Synchroniser",
     "Thread",

@@ -19,7 +19,8 @@ threads, each action bound by a fixed relation to another thread wrapped in a
 :class:`~bt_nodes.synchronise.RelationGate`. Every subtask subtree is named by the subtask's name, so
 the selector's records and messages read ``cereal_bars``, ``soy_milk``, ... Every behaviour of the tree
 has its own name (``acquire hand (soy_milk)``), and a subtask subtree that fails carries its failing
-skill's ``feedback_message`` (the selector's reason) on itself.
+skill's ``feedback_message`` (the selector's reason) on itself. An action that several subtasks share
+runs as :mod:`bt_nodes.shared` says: a hold in each, any other once.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from py_trees.common import Status
 
 from bt_nodes.hands import DEFAULT_ARMS, AcquireHand, HandSlot, hand_table, release_hand
 from bt_nodes.selector import AdmissibleSubtaskSelector, ConstraintSource, Order
+from bt_nodes.shared import Occurrence, RunOnce, occurrences
 from bt_nodes.synchronise import Condition, RelationGate, SubtaskParallel, Synchroniser, conditions
 from ttm.action import Action
 from ttm.errors import InputError
@@ -104,13 +106,16 @@ def _skill(action: str, skills: Skills, hand: HandSlot) -> py_trees.behaviour.Be
     return behaviour
 
 
-def subtask_tree(subtask: Subtask, skills: Skills, arms: typing.Sequence[str] = DEFAULT_ARMS) -> py_trees.behaviour.Behaviour:
+def subtask_tree(subtask: Subtask, skills: Skills, arms: typing.Sequence[str] = DEFAULT_ARMS,
+                 shared: typing.Mapping[str, Occurrence] | None = None) -> py_trees.behaviour.Behaviour:
     """The subtree of one subtask, named by the subtask's name.
 
     Args:
         subtask: its threads and fixed relations.
         skills: verb -> factory (see the module documentation).
         arms: the robot's arms, in order of preference.
+        shared: the occurrences of actions that this subtask shares with others and must not run again
+            (:func:`bt_nodes.shared.occurrences`); each such action runs in a :class:`~bt_nodes.shared.RunOnce`.
 
     Raises:
         MissingSkillError: for an action without a skill.
@@ -122,9 +127,15 @@ def subtask_tree(subtask: Subtask, skills: Skills, arms: typing.Sequence[str] = 
             f"subtask {subtask.name}: its {len(subtask.threads)} threads need as many arms, "
             f"the robot has {len(arms)} ({', '.join(arms) or 'none'})"
         )
+    shared = shared or {}
+
+    def skill(action: str, slot: HandSlot) -> py_trees.behaviour.Behaviour:
+        behaviour = _skill(action, skills, slot)
+        return RunOnce(subtask.name, behaviour, shared[action]) if action in shared else behaviour
+
     if len(subtask.threads) == 1:
         slot = HandSlot(subtask.name, arms)
-        return Thread(subtask.name, slot, [_skill(a, skills, slot) for a in subtask.threads[0]])
+        return Thread(subtask.name, slot, [skill(a, slot) for a in subtask.threads[0]])
     thread_of = {a: i for i, thread in enumerate(subtask.threads) for a in thread}
     rules: dict[str, list[Condition]] = {}
     for relation in subtask.relations:
@@ -141,8 +152,8 @@ def subtask_tree(subtask: Subtask, skills: Skills, arms: typing.Sequence[str] = 
         slot = HandSlot(f"{subtask.name} thread {i + 1}", arms)
         actions = []
         for a in thread:
-            skill = _skill(a, skills, slot)
-            actions.append(RelationGate(a, skill, sync, rules[a]) if a in rules else skill)
+            behaviour = skill(a, slot)
+            actions.append(RelationGate(a, behaviour, sync, rules[a]) if a in rules else behaviour)
         threads.append(Thread(slot.label, slot, actions))
     return SubtaskParallel(subtask.name, threads, sync)
 
@@ -161,7 +172,9 @@ def build_tree(
     """The task as a tree: an :class:`AdmissibleSubtaskSelector` over one subtree per subtask.
 
     Every action is checked for a skill before anything is built, so a missing skill is an error now,
-    not in the middle of a run.
+    not in the middle of a run. No action occurrence runs twice (:mod:`bt_nodes.shared`): a hold shared
+    by several subtasks is held in each, any other shared action runs once, in the subtask that reaches
+    it first, while the others wait for it.
 
     Args:
         structure: the inferred subtasks and their precedence.
@@ -190,7 +203,8 @@ def build_tree(
     graph = nx.DiGraph(structure.precedence)
     graph.add_nodes_from(subtasks)
     ids = nx.lexicographical_topological_sort(graph, key=rank.get) if nx.is_directed_acyclic_graph(graph) else subtasks
-    children = [subtask_tree(subtasks[i], skills, arms) for i in ids]
+    shared = occurrences(structure)
+    children = [subtask_tree(subtasks[i], skills, arms, shared) for i in ids]
     return AdmissibleSubtaskSelector(
         name, structure if constraints is None else constraints, children, order=order, retries=retries,
         max_concurrent=max_concurrent, arms=len(arms), arms_needed={s.name: len(s.threads) for s in structure.subtasks},

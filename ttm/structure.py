@@ -13,6 +13,8 @@ from ttm.errors import InputError
 from ttm.files import Invalid, array, fields, name as checked_name, shown
 
 STRUCTURE_FORMAT = "ttm-structure/1"
+SPANNING = frozenset({Relation.CONTAINS, Relation.STARTED_BY, Relation.FINISHED_BY, Relation.EQUALS})
+"""``a r b`` with r in this set: ``a`` spans ``b``, from b's start to its end or longer (a hold during a pour)."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +70,11 @@ class Subtask:
     def typed_actions(self) -> tuple[Action, ...]:
         """Its actions as :class:`~ttm.action.Action` (verb and object)."""
         return tuple(Action.parse(a) for a in self.actions)
+
+    def spans(self, action: str) -> bool:
+        """Whether ``action`` spans another action of the subtask (:data:`SPANNING`): it is hold-like, as
+        a ``hold bowl`` during the pour; a hold shared by several subtasks is held in each of them."""
+        return any(self.relation(action, b) in SPANNING for b in self.actions if b != action)
 
     def relation(self, a: str, b: str) -> Relation | None:
         """The fixed relation of action ``a`` to action ``b``, or None."""
@@ -149,6 +156,14 @@ class TaskStructure:
     def subtask_of(self, action: str) -> list[Subtask]:
         """The subtasks that contain ``action`` (more than one for a split shared action)."""
         return [s for s in self.subtasks if action in s.actions]
+
+    def shared_actions(self) -> dict[str, tuple[Subtask, ...]]:
+        """The actions in more than one subtask, each with those subtasks (in the structure's order)."""
+        where: dict[str, list[Subtask]] = {}
+        for s in self.subtasks:
+            for a in s.actions:
+                where.setdefault(a, []).append(s)
+        return {a: tuple(ss) for a, ss in where.items() if len(ss) > 1}
 
     @property
     def order(self) -> tuple[str, ...]:

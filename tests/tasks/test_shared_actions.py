@@ -1,6 +1,9 @@
 """Shared actions after step 4's split: a spanning hold is held in each half, a sequential action is in
-exactly one subtask, and a tree built from the structure executes every action occurrence once."""
+exactly one subtask, and a tree built from the structure executes every action occurrence once (a hold
+once per subtask that holds it, any other action once), also from a structure that shares sequential
+actions (the real takes' structure from before step 4's rule)."""
 
+import json
 import pathlib
 from collections import Counter
 
@@ -14,12 +17,16 @@ from ttm.allen import Relation
 from ttm.demonstration import Demonstration, Segment, load_demonstrations
 from ttm.inference import infer
 from ttm.model import TemporalTaskModel
+from ttm.structure import TaskStructure
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 # The real KIT takes live in shared/ beside the checkout (CI), or two levels up from a worktree.
 BIMACS = next((d / "shared" / "data" / "bimacs_cereals" for d in (ROOT.parent, ROOT.parent.parent)
                if (d / "shared" / "data" / "bimacs_cereals").is_dir()), ROOT.parent / "shared" / "data" / "bimacs_cereals")
 HOLDS = {Relation.CONTAINS, Relation.STARTED_BY, Relation.FINISHED_BY, Relation.EQUALS}
+BEFORE_RULE = pathlib.Path(__file__).parent / "fixtures" / "bimacs_cereals_structure_before_split_rule.json"
+"""``ttm infer`` of the 30 real takes by the code before step 4's rule (commit dfe90f9): the thread
+``lift -> pour -> place cuttingboard`` is in four subtasks, ``hold bowl -> place bowl`` in three."""
 
 
 def seg(t0, t1, action):
@@ -61,11 +68,19 @@ def assert_only_holds_are_shared(structure):
             assert any(s.relation(action, b) in HOLDS for b in s.actions if b != action), (action, s.id)
 
 
-def run_with_fake_skills(structure, arms=("left", "right")):
+def occurrences(structure):
+    """How often each action must run: once per subtask for a hold (it spans a partner in each of its
+    subtasks), once for any other action."""
+    return Counter({a: len(ss) if all(s.spans(a) for s in ss) else 1
+                    for a in {a for s in structure.subtasks for a in s.actions}
+                    for ss in [structure.subtask_of(a)]})
+
+
+def run_with_fake_skills(structure, arms=("left", "right"), max_concurrent=1):
     world = World(duration=1)
     verbs = {a.split()[0] for s in structure.subtasks for a in s.actions}
     skills = {v: (lambda action, obj, hand, v=v: Skill(world, v, action, obj, hand)) for v in verbs}
-    root = build_tree(structure, skills, arms=arms, retries=1)
+    root = build_tree(structure, skills, arms=arms, retries=1, max_concurrent=max_concurrent)
     for _ in range(2_000):
         root.tick_once()
         world.tick += 1
@@ -83,7 +98,7 @@ def test_three_pours_share_one_hold_held_in_each():
     assert_only_holds_are_shared(s)
     root, world = run_with_fake_skills(s)
     assert root.status == Status.SUCCESS
-    assert Counter(world.of("start")) == Counter(a for t in s.subtasks for a in t.actions)
+    assert Counter(world.of("start")) == occurrences(s) and occurrences(s)["hold bowl"] == 3
 
 
 def test_a_pour_thread_shared_by_two_partners_goes_to_one_subtask():
@@ -95,7 +110,7 @@ def test_a_pour_thread_shared_by_two_partners_goes_to_one_subtask():
     assert [t.actions for t in s.subtask_of("wipe table")] == [("wipe table",)]
     assert_only_holds_are_shared(s)
     root, world = run_with_fake_skills(s)
-    assert root.status == Status.SUCCESS and sorted(world.of("start")) == sorted(a for t in s.subtasks for a in t.actions)
+    assert root.status == Status.SUCCESS and Counter(world.of("start")) == occurrences(s)
 
 
 @pytest.mark.skipif(not BIMACS.is_dir(), reason="the real KIT bimacs takes live outside the repository")
@@ -110,4 +125,17 @@ def test_real_bimacs_cereals_takes():
     most = max(len(t.threads) for t in s.subtasks)
     root, world = run_with_fake_skills(s, arms=tuple(f"arm{k}" for k in range(max(2, most))))
     assert root.status == Status.SUCCESS
-    assert Counter(world.of("start")) == Counter(a for t in s.subtasks for a in t.actions)
+    assert Counter(world.of("start")) == occurrences(s)
+    assert occurrences(s) == Counter(a for t in s.subtasks for a in t.actions)  # only holds are shared
+
+
+@pytest.mark.parametrize("max_concurrent", [1, 2])
+def test_a_structure_sharing_sequential_actions_still_runs_each_occurrence_once(max_concurrent):
+    s = TaskStructure.from_dict(json.loads(BEFORE_RULE.read_text()))
+    assert len(s.subtask_of("pour cuttingboard")) == 4 and len(s.subtask_of("place bowl")) == 3
+    most = max(len(t.threads) for t in s.subtasks)
+    root, world = run_with_fake_skills(s, arms=tuple(f"arm{k}" for k in range(2 * most)), max_concurrent=max_concurrent)
+    assert root.status == Status.SUCCESS
+    starts = Counter(world.of("start"))
+    assert starts == occurrences(s)
+    assert starts["pour cuttingboard"] == starts["place bowl"] == 1
