@@ -42,7 +42,8 @@ class ModelArrays:
 
     Attributes:
         actions: action names.
-        frequencies: (n, n, 13) weighted relation frequencies, ``[a, b, r]`` = how often a r b.
+        frequencies: (n, n, 13) weighted relation frequencies, ``[a, b, r]`` = how often a r b (a model's
+            snapshot stores them relation-major: ``frequencies[:, :, r]`` is contiguous).
         together: (n, n) weight of the demonstrations showing both actions; the diagonal is the
             support of each action.
         first_before: (n, n) number of demonstrations (unweighted) in which a first starts strictly before b.
@@ -179,19 +180,21 @@ class TemporalTaskModel:
         n = len(ids)
         local = np.full(len(self._names), -1, dtype=np.int64)
         local[ids] = np.arange(n)
-        freq, together, first = np.zeros((n, n, _N)), np.zeros((n, n)), np.zeros((n, n), dtype=np.int64)
+        # Relation-major storage, (13, n, n): inference reads one relation of every pair at a time.
+        per_relation, together, first = np.zeros((_N, n, n)), np.zeros((n, n)), np.zeros((n, n), dtype=np.int64)
         together[np.arange(n), np.arange(n)] = self._support.get(ids).astype(float) * WEIGHT_QUANTUM
         (tk, tv), (fk, fv), (ok_, ov) = entries
         lo, hi, ok = local_pairs(tk, local)
         together[lo, hi] = together[hi, lo] = tv[ok].astype(float) * WEIGHT_QUANTUM
         lo, hi, ok = local_pairs(fk // _N, local)
         r = fk[ok] % _N
-        freq[lo, hi, r] = freq[hi, lo, INVERSE_INDEX[r]] = fv[ok].astype(float) * WEIGHT_QUANTUM
+        per_relation[r, lo, hi] = per_relation[INVERSE_INDEX[r], hi, lo] = fv[ok].astype(float) * WEIGHT_QUANTUM
         lo, hi, ok = local_pairs(ok_ // 2, local)
         hi_first = (ok_[ok] % 2).astype(bool)
         first[np.where(hi_first, hi, lo), np.where(hi_first, lo, hi)] = ov[ok]
-        for a in (freq, together, first):
+        for a in (per_relation, together, first):
             a.flags.writeable = False
+        freq = np.moveaxis(per_relation, 0, 2)  # indexed [a, b, r], as documented
         names = tuple(self._names[i] for i in ids)
         return ModelArrays(names, freq, together, first, self.total_weight, self.forbidden)
 

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from ttm.action import Action
-from ttm.allen import Relation
+from ttm.allen import RELATIONS, Relation
 from ttm.inference.concurrency import CONCURRENCY_GROUPS
 from ttm.inference.params import InferenceParams
 from ttm.model import ModelArrays
@@ -33,19 +35,21 @@ def remove_contradictions(arrays: ModelArrays, params: InferenceParams = Inferen
     )
     order = sorted(np.flatnonzero(keep), key=lambda i: a.actions[i])
     names = tuple(a.actions[i] for i in order)
+    per = np.moveaxis(a.frequencies, 2, 0)  # (13, n, n), contiguous per relation in a model's snapshot
     if order == list(range(len(a.actions))):  # already in name order (a model's components are)
-        f, together, first = a.frequencies.view(), a.together.view(), a.first_before.astype(float)
+        together, first = a.together.view(), a.first_before.astype(float)
     else:
         ix = np.ix_(order, order)
-        f, together, first = a.frequencies[ix], a.together[ix], a.first_before[ix].astype(float)
-    prec = f[:, :, B] + f[:, :, M]
+        per, together, first = per[np.ix_(range(len(RELATIONS)), order, order)], a.together[ix], a.first_before[ix].astype(float)
+    f = np.moveaxis(per, 0, 2)
+    prec = per[B] + per[M]
     both = prec + prec.T
     minority = np.divide(np.minimum(prec, prec.T), both, out=np.zeros_like(both), where=both > 0)
-    total = f.sum(axis=2)
+    total = _relation_sum(per)
     # Dividing by the positive ``together`` keeps the order of a pair's relations, so the predominant
     # concurrent relation (the first of the largest, as argmax) is found on the frequencies, and only for
     # the pairs observed concurrent at all (the others would take the first relation at share 0).
-    most = np.maximum.reduce([f[:, :, r] for r in _CONCURRENT])
+    most = functools.reduce(np.maximum, (per[r] for r in _CONCURRENT))
     best = np.full(most.shape, _CONCURRENT[0])
     ci, cj = np.nonzero(most > 0)
     best[ci, cj] = _CONCURRENT[np.argmax(f[ci, cj][:, _CONCURRENT], axis=1)]
@@ -62,9 +66,19 @@ def remove_contradictions(arrays: ModelArrays, params: InferenceParams = Inferen
         first_before=first,
         precedes=prec,
         precedence_share=np.divide(prec, total, out=np.zeros_like(total), where=total > 0),
-        meets_share=np.divide(f[:, :, M], together, out=np.zeros_like(together), where=shown),
+        meets_share=np.divide(per[M], together, out=np.zeros_like(together), where=shown),
         concurrent=best,
         concurrent_share=concurrent_share,
         mostly=mostly,
         removed=mostly & (minority >= p.contradiction),
     )
+
+
+def _relation_sum(per: np.ndarray) -> np.ndarray:
+    """Each pair's total over its 13 relations, added in the order of numpy's pairwise sum over a
+    pair's row (eight partial sums, then the other five in turn): the same floats as
+    ``frequencies.sum(axis=2)``, bit for bit, from the relation-major layout without a strided pass."""
+    total = ((per[0] + per[1]) + (per[2] + per[3])) + ((per[4] + per[5]) + (per[6] + per[7]))
+    for r in range(8, len(per)):
+        total += per[r]
+    return total

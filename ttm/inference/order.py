@@ -28,7 +28,7 @@ def order_subtasks(pre: Precedences, subtasks: Subtasks, params: InferenceParams
     np.fill_diagonal(order, False)
     strength = _order_strength(pre, members)
     order, closure = _acyclic(order, strength)
-    reduced = order & ~((order.astype(int) @ closure.astype(int)) > 0)  # no edge implied by a longer path
+    reduced = order & ~(_paths(order, closure) > 0)  # no edge implied by a longer path
     score = (strength - strength.T).sum(axis=1)
     return SubtaskOrder(order, reduced, score, demonstrated_order([(pre, members, order, score, range(len(members)))])[1])
 
@@ -82,10 +82,16 @@ def demonstrated_order(parts) -> tuple[list[tuple[int, int]], tuple[int, ...]]:
     return [ck for _, ck in nodes], tuple(nx.lexicographical_topological_sort(g, key=lambda x: key[x]))
 
 
+def _paths(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """How many k with a[i, k] and b[k, j], for boolean matrices (a float product: exact for these
+    counts, and far faster than numpy's integer product, which has no BLAS)."""
+    return a.astype(float) @ b.astype(float)
+
+
 def _closure(order: np.ndarray) -> np.ndarray:
     reach = order.copy()
     while True:
-        nxt = reach | ((reach.astype(int) @ reach.astype(int)) > 0)
+        nxt = reach | (_paths(reach, reach) > 0)
         if (nxt == reach).all():
             return reach
         reach = nxt
