@@ -14,7 +14,7 @@ from robot_sim.geometry import rects_overlap
 from robot_sim.perception import HeadCamera, Observation
 from robot_sim.world import World
 
-#: Control ticks per second: IK and skill decisions run at this rate, physics at 1 / timestep (500 Hz).
+#: Control ticks per second: IK and skill decisions run at this rate, physics at 1 / timestep (1 kHz).
 CONTROL_RATE = 50.0
 #: A contact normal within 45 degrees of vertical means one body lies on the other.
 ON_TOP_COS = 0.7

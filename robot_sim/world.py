@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import pathlib
+import typing
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -92,12 +94,17 @@ class World:
         scene: the description it was built from.
         model, data: the MuJoCo model and state.
         arms: the indices of the ``right`` and ``left`` arm.
+        on_step: called with the model and data after every physics step (not every control tick), e.g. a
+            :class:`PenetrationMonitor`; while it is empty, :meth:`step` costs one ``mj_step`` call.
     """
 
-    def __init__(self, scene: Scene, settle: float = 0.3):
+    def __init__(self, scene: Scene, settle: float = 0.3,
+                 on_step: typing.Iterable[typing.Callable[[mujoco.MjModel, mujoco.MjData], None]] = ()):
         """Build the model, put the arms in their start posture (the robot's ``park`` keyframe, fingers half
-        open, unless the scene gives one) and let the objects settle for ``settle`` s."""
+        open, unless the scene gives one) and let the objects settle for ``settle`` s (observed by
+        ``on_step`` already)."""
         self.scene = scene
+        self.on_step = list(on_step)
         self.model = build_spec(scene).compile()
         self.data = mujoco.MjData(self.model)
         self.arms: dict[str, ArmIndex] = {side: arm_index(self.model, side) for side in SIDES}
@@ -117,8 +124,14 @@ class World:
         return float(self.data.time)
 
     def step(self, n: int = 1) -> None:
-        """Advance the physics by ``n`` time steps with the current controls."""
-        mujoco.mj_step(self.model, self.data, n)
+        """Advance the physics by ``n`` time steps with the current controls, calling :attr:`on_step` after each."""
+        if not self.on_step:
+            mujoco.mj_step(self.model, self.data, n)
+            return
+        for _ in range(n):
+            mujoco.mj_step(self.model, self.data)
+            for observe in self.on_step:
+                observe(self.model, self.data)
 
     def body(self, name: str) -> int:
         """The body id of ``name``.
@@ -148,3 +161,51 @@ class World:
             inside[o.name] = container.within_walls(self.scene.box, corners)
         rest = container.resting(self.model, self.data, self.scene.box, inside)
         return [n for n in self.scene.names if n in rest]
+
+
+@dataclass(frozen=True)
+class Penetration:
+    """How deep two geoms overlapped (m), when (simulated s) and which (names, ``geom <id>`` when unnamed)."""
+
+    depth: float
+    time: float
+    geoms: tuple[str, str]
+
+
+class PenetrationMonitor:
+    """A :attr:`World.on_step` observer: the deepest overlap (a contact's negative ``dist``) of each pair of
+    geoms over every physics step it saw.
+
+    Attributes:
+        steps: how many physics steps it saw.
+    """
+
+    def __init__(self):
+        self.steps = 0
+        self._model: mujoco.MjModel | None = None
+        self._deepest: dict[tuple[int, int], tuple[float, float]] = {}  # geom ids -> (depth, time)
+
+    def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        self._model = model
+        self.steps += 1
+        n = data.ncon
+        if n == 0:
+            return
+        dist = data.contact.dist[:n]
+        for k in np.flatnonzero(dist < 0):
+            g1, g2 = data.contact.geom[k]
+            pair = (int(min(g1, g2)), int(max(g1, g2)))
+            if -dist[k] > self._deepest.get(pair, (0.0, 0.0))[0]:
+                self._deepest[pair] = (-float(dist[k]), float(data.time))
+
+    def pairs(self) -> list[Penetration]:
+        """Every pair of geoms that overlapped, deepest first."""
+        def name(g: int) -> str:
+            return self._model.geom(g).name or f"geom {g}"
+
+        found = [Penetration(d, t, (name(a), name(b))) for (a, b), (d, t) in self._deepest.items()]
+        return sorted(found, key=lambda p: -p.depth)
+
+    def worst(self) -> Penetration:
+        """The deepest overlap seen (depth 0 when nothing overlapped)."""
+        return next(iter(self.pairs()), Penetration(0.0, 0.0, ("", "")))

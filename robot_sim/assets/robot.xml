@@ -4,13 +4,19 @@
      Robot geoms are in group 1 so that the head camera's rays can leave them out. -->
 <mujoco model="bimanual">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.002" integrator="implicitfast" cone="elliptic" impratio="10"/>
+  <!-- 1 ms steps: a contact's time constant cannot be below two steps, and 2 ms contacts let the closing
+       finger pads (about 2 m/s) sink 3-7 mm into what they grip -->
+  <option timestep="0.001" integrator="implicitfast" cone="elliptic" impratio="10"/>
   <visual>
     <quality shadowsize="1024"/>
     <global offwidth="640" offheight="480"/>
   </visual>
 
   <default>
+    <!-- every contact in the world (robot.world adds the table, box and objects under this default too):
+         the stiffest stable time constant (two steps), critically damped, and an impedance of 0.95-0.99
+         within 1 mm, so that nothing rests or lands more than a few tenths of a millimetre deep -->
+    <geom solref="0.002 1" solimp="0.95 0.99 0.001"/>
     <default class="robot">
       <geom group="1" contype="0" conaffinity="0" rgba="0.72 0.74 0.78 1" density="800"/>
       <joint damping="4" armature="0.05"/>
@@ -24,7 +30,7 @@
         <!-- friction grasp: stiff servo whose target lies inside the object, force capped -->
         <position kp="800" kv="20" forcerange="-30 30" ctrlrange="0 0.105"/>
         <geom type="box" contype="2" conaffinity="1" condim="4" friction="1.5 0.02 0.001"
-              solref="0.004 1" rgba="0.15 0.15 0.17 1" density="600"/>
+              rgba="0.15 0.15 0.17 1" density="600"/>
       </default>
     </default>
   </default>

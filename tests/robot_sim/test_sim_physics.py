@@ -4,6 +4,9 @@ import mujoco
 import numpy as np
 
 from robot_sim.arm import PARK, READY, key_id
+from robot_sim.robot import Robot
+from robot_sim.scene import load_scene, scene_from_dict
+from robot_sim.world import PenetrationMonitor, World
 
 
 def test_every_actuator_has_a_ctrlrange_within_its_joints_range(robot):
@@ -49,3 +52,43 @@ def test_the_ready_keyframe_points_the_grippers_down_where_the_model_says(robot)
         site = robot.world.arms[side].site
         np.testing.assert_allclose(d.site_xpos[site], [0.45, y, 0.92], atol=0.02)
         assert d.site_xmat[site].reshape(3, 3)[:, 0] @ [0, 0, -1] > 0.99  # the grip axis points down
+
+
+def test_no_penetration_deeper_than_3_mm_at_any_physics_step_of_the_default_mission():
+    from tasks.cleanup import DEMONSTRATIONS, SCENE
+    from tasks.cleanup.mission import run_mission
+    from ttm.demonstration import load_demonstrations
+
+    scene = load_scene(SCENE)
+    monitor = PenetrationMonitor()
+    world = World(scene, on_step=[monitor])
+    result = run_mission(scene, load_demonstrations(DEMONSTRATIONS), robot=Robot(world))
+    assert result.success
+    # every physics step was seen, the world's settling included, not one per control tick
+    assert monitor.steps == round(world.time / world.model.opt.timestep)
+    pairs = {p.geoms: p.depth for p in monitor.pairs()}
+    # the contacts the limit is about did happen: each object between two finger pads and on the box bottom
+    for name in scene.names:
+        assert any(name in g and any(pad in g for pad in ("r_pad_l", "l_pad_l")) for g in pairs), name
+        assert any(set(g) == {name, "box_bottom"} for g in pairs), name
+    worst = monitor.worst()
+    assert worst.depth <= 0.003, worst
+
+
+def test_the_monitor_sees_an_overlap_that_the_physics_makes():
+    # a heavy box dropped from 0.5 m onto the table: MuJoCo's soft contact lets it sink for a few steps
+    scene = scene_from_dict({
+        "table": {"centre": [0.55, 0.0], "size": [0.8, 1.3], "height": 0.75},
+        "box": {"centre": [0.36, -0.42], "inner_size": [0.36, 0.22], "height": 0.12, "wall": 0.01},
+        "objects": [{"name": "brick", "size": [0.1, 0.1, 0.05], "mass": 2.0, "pose": [0.6, 0.3, 0]}],
+    }, "test scene")
+    monitor = PenetrationMonitor()
+    world = World(scene, settle=0.0, on_step=[monitor])
+    brick = world.body("brick")
+    world.data.qpos[world.model.jnt_qposadr[world.model.body_jntadr[brick]] + 2] += 0.5
+    world.step(600)
+    assert monitor.steps == 600
+    worst = monitor.worst()
+    assert set(worst.geoms) == {"brick", "table_top"}
+    assert 0.0 < worst.depth < 0.003  # v = 3.1 m/s on impact
+    assert abs(world.position("brick")[2] - 0.775) < 0.001  # at rest on the table, not in it
