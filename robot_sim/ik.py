@@ -18,6 +18,8 @@ DAMPING = 0.05
 MAX_STEP = 0.15
 #: Pull towards the rest posture in the null space of the task (per iteration).
 POSTURE_GAIN = 0.05
+#: Singular values below this share of the largest count as zero in the null-space projection.
+NULL_SPACE_RCOND = 1e-3
 #: Within this distance (m) of the target the pull stops, so that it neither biases nor stalls the solution.
 POSTURE_RADIUS = 0.01
 
@@ -57,18 +59,34 @@ def dls_step(
 ) -> np.ndarray:
     """One damped-least-squares joint step towards ``err``, with a null-space pull to the rest posture.
 
-    The damped projection leaks a little of the pull into the task (about 1 mm at the default gain).
+    Joint limits are handled by clamping: a joint the step would push past its limit is held there and the
+    step solved again with the other joints (a plain clip would let the saturated joint absorb its share of
+    the step for nothing, and the solve stalls short of targets the other joints reach). The pull is
+    projected onto the exact null space of the task (the undamped pseudo-inverse's), so that it never
+    leaks into the task: a damped projection lets it pull the hand centimetres off a target near the edge
+    of the workspace, where the Jacobian is nearly singular.
     """
     jac = np.zeros((6, model.nv))
     mujoco.mj_jacSite(model, data, jac[:3], jac[3:], arm.site)
-    j = jac[:, arm.dofs]
-    jjt = j @ j.T
-    jjt[np.diag_indices(6)] += DAMPING**2
-    pinv = np.linalg.solve(jjt, j).T  # J^T (J J^T + l^2 I)^-1, as jjt is symmetric
+    full = jac[:, arm.dofs]
+    free = np.ones(len(q), bool)
     pull = posture_gain * (arm.rest - q)
-    dq = pinv @ err + pull - pinv @ (j @ pull)
-    scale = np.max(np.abs(dq)) / MAX_STEP
-    return dq / scale if scale > 1 else dq
+    for _ in range(len(q)):
+        j = full * free
+        jjt = j @ j.T
+        jjt[np.diag_indices(6)] += DAMPING**2
+        dq = np.linalg.solve(jjt, err) @ j  # J^T (J J^T + l^2 I)^-1 err, as jjt is symmetric
+        if posture_gain:
+            p = pull * free
+            dq += p - np.linalg.pinv(j, rcond=NULL_SPACE_RCOND) @ (j @ p)
+        scale = np.max(np.abs(dq)) / MAX_STEP
+        if scale > 1:
+            dq = dq / scale
+        saturated = free & (((q + dq < arm.lower) & (dq < 0)) | ((q + dq > arm.upper) & (dq > 0)))
+        if not saturated.any():
+            break
+        free &= ~saturated
+    return dq
 
 
 def step_towards(
