@@ -76,8 +76,12 @@ class ArmController:
         self.scratch = mujoco.MjData(model)
         self.q = data.qpos[arm.qpos].copy()
         self._move: Move | None = None
+        self._queue: list[tuple[np.ndarray, np.ndarray, float]] = []  # moves that follow this one
         self._hold_pos, self._hold_rot = self.commanded_pose()
         self.residual = 0.0  # of the last IK step; the start posture is exact
+        self.payload = 0.0  # kg held in the hand (set by the skills), whose weight the servos are offset for
+        self._stiffness = model.actuator_gainprm[arm.actuators, 0].copy()
+        self._opening, self._opening_speed, self._ramped_at = self.opening_command(), None, data.time
 
     def commanded_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Grip-site position and rotation of the commanded posture."""
@@ -90,6 +94,16 @@ class ArmController:
 
     def move_to(self, pos: np.ndarray, rot: np.ndarray, speed: float = SPEED) -> float:
         """Start a straight move from the current reference to ``pos``/``rot``; returns its duration (s)."""
+        self._queue = []
+        return self._start(pos, rot, speed)
+
+    def move_along(self, path: list[np.ndarray], rot: np.ndarray, speed: float = SPEED) -> None:
+        """Straight moves through the via-points ``path`` in turn, each starting as the last one's reference
+        ends (for moves no skill follows, such as the way to the park posture after a drop)."""
+        self.move_to(path[0], rot, speed)
+        self._queue = [(np.asarray(p, float), rot, speed) for p in path[1:]]
+
+    def _start(self, pos: np.ndarray, rot: np.ndarray, speed: float) -> float:
         t = self.data.time
         p0, r0 = self._move.at(t) if self._move else (self._hold_pos, self._hold_rot)
         q0, q1 = _quat(r0), _quat(rot)
@@ -102,11 +116,11 @@ class ArmController:
     def stop(self) -> None:
         """Hold the commanded pose: the arm stays where it is."""
         self._hold_pos, self._hold_rot = self.commanded_pose()
-        self._move = None
+        self._move, self._queue = None, []
 
     def move_done(self) -> bool:
         """Whether the last move's reference reached its end."""
-        return self._move is None or self._move.done(self.data.time)
+        return not self._queue and (self._move is None or self._move.done(self.data.time))
 
     def tracking_error(self) -> float:
         """Distance (m) between the measured grip site and the end of the current move (or the held pose)."""
@@ -117,21 +131,56 @@ class ArmController:
         target = self._move.end_pos if self._move else self._hold_pos
         return target - self.data.site_xpos[self.arm.site]
 
-    def set_opening(self, width: float) -> None:
-        """Command the distance between the finger pads (m); 0 squeezes whatever lies between them."""
-        self.data.ctrl[self.arm.fingers] = np.clip(width, 0.0, MAX_OPENING) / 2
+    def set_opening(self, width: float, speed: float | None = None) -> None:
+        """Command the distance between the finger pads (m); 0 squeezes whatever lies between them.
+
+        With ``speed`` (m/s of opening) the command ramps there over the next control ticks instead of
+        jumping: the pads meet the object slowly and the squeeze builds up, rather than striking it (a
+        pad that strikes a thin object sinks into its edge and rides up over it)."""
+        self._opening = float(np.clip(width, 0.0, MAX_OPENING))
+        self._opening_speed, self._ramped_at = speed, self.data.time
+        if speed is None:
+            self.data.ctrl[self.arm.fingers] = self._opening / 2
+
+    def opening_command(self) -> float:
+        """The distance between the pads commanded now (m; while ramping, not yet the one asked for)."""
+        return float(self.data.ctrl[self.arm.fingers[0]] * 2)
+
+    def opening_settled(self) -> bool:
+        """Whether the opening command reached what :meth:`set_opening` asked for."""
+        return abs(self.opening_command() - self._opening) < 1e-6
+
+    def _payload_offset(self) -> np.ndarray:
+        """Joint offsets (rad) that make the position servos hold the payload's weight where the IK put the
+        hand (feedforward: each servo's torque is its stiffness times its offset), instead of sagging
+        centimetres under a heavy object at full reach. ``scratch`` holds the commanded posture's kinematics
+        after the IK step."""
+        if self.payload <= 0.0:
+            return 0.0
+        ik.forward(self.model, self.scratch, self.arm, self.q)
+        jac = np.zeros((3, self.model.nv))
+        mujoco.mj_jacSite(self.model, self.scratch, jac, None, self.arm.site)
+        torque = jac[2, self.arm.dofs] * self.payload * -self.model.opt.gravity[2]
+        return torque / self._stiffness
 
     def update(self) -> None:
         """One control tick: an IK step towards the reference pose, then command the joint servos.
 
         An arm holding a pose it has converged to costs nothing.
         """
+        if self._opening_speed is not None:
+            now = self.opening_command()
+            step = self._opening_speed * (self.data.time - self._ramped_at)
+            self._ramped_at = self.data.time
+            self.data.ctrl[self.arm.fingers] = (now + float(np.clip(self._opening - now, -step, step))) / 2
         if self._move is None and self.residual < 1e-4:
             return
         pos, rot = self._move.at(self.data.time) if self._move else (self._hold_pos, self._hold_rot)
         self.q, err = ik.step_towards(self.model, self.scratch, self.arm, self.q, pos, rot)
         self.residual = float(np.linalg.norm(err))
-        self.data.ctrl[self.arm.actuators] = self.q
+        self.data.ctrl[self.arm.actuators] = self.q + self._payload_offset()
         if self._move is not None and self._move.done(self.data.time):
             self._hold_pos, self._hold_rot = self._move.end_pos, rot
             self._move = None
+            if self._queue:
+                self._start(*self._queue.pop(0))

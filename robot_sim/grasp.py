@@ -77,9 +77,19 @@ class GraspPlan:
         return [(self.pregrasp, self.rot), (self.grasp, self.rot), (self.lifted, self.rot)]
 
 
-def grip_directions(size: np.ndarray, yaw: float) -> list[tuple[float, float]]:
-    """The directions the fingers may close along, with the width they close on: across the object's y side
-    and its x side, those that fit the gripper, y first (none: ``too wide``)."""
+#: Directions (evenly spread over a half turn) the fingers may close along on a cylinder.
+CYLINDER_DIRECTIONS = 6
+
+
+def grip_directions(size: np.ndarray, yaw: float, shape: str = "box") -> list[tuple[float, float]]:
+    """The directions the fingers may close along, with the width they close on: across a box's y side
+    and its x side, those that fit the gripper, y first (none: ``too wide``); across a cylinder, any of
+    :data:`CYLINDER_DIRECTIONS` directions, ``yaw``'s first."""
+    if shape == "cylinder":
+        if size[0] > MAX_GRIP_WIDTH + 1e-9:
+            return []
+        return [((yaw + k * math.pi / CYLINDER_DIRECTIONS + math.pi / 2) % math.pi - math.pi / 2, float(size[0]))
+                for k in range(CYLINDER_DIRECTIONS)]
     return [
         ((yaw + extra + math.pi / 2) % math.pi - math.pi / 2, float(width))  # the gripper is symmetric
         for extra, width in ((0.0, size[1]), (math.pi / 2, size[0]))
@@ -110,11 +120,12 @@ def grasp_height(centre_z: float, height: float) -> float:
     return max(bottom + PAD_TIP_BELOW_SITE + TIP_CLEARANCE, top - PALM_ABOVE_SITE + PALM_CLEARANCE)
 
 
-def plan(position: np.ndarray, size: np.ndarray, yaw: float, clear_z: float = -math.inf, direction: int = 0) -> GraspPlan | None:
-    """The top-down grasp of an object (centre ``position``, full extents ``size``, ``yaw``), lifting its
-    bottom above ``clear_z``, closing along the ``direction``-th of :func:`grip_directions`; None when
-    there is no such direction (too wide)."""
-    directions = grip_directions(size, yaw)
+def plan(position: np.ndarray, size: np.ndarray, yaw: float, clear_z: float = -math.inf, direction: int = 0,
+         shape: str = "box") -> GraspPlan | None:
+    """The top-down grasp of an object (centre ``position``, full extents ``size``, ``yaw``, ``shape``),
+    lifting its bottom above ``clear_z``, closing along the ``direction``-th of :func:`grip_directions`;
+    None when there is no such direction (too wide)."""
+    directions = grip_directions(size, yaw, shape)
     if direction >= len(directions):
         return None
     grip_yaw, width = directions[direction]

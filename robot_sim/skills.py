@@ -38,6 +38,7 @@ from robot_sim.reasons import (  # noqa: F401  (the vocabulary, re-exported for 
     blocked,
 )
 from robot_sim.robot import Grasp, Robot
+from robot_sim.scene import _rects_overlap as rects_overlap
 
 #: Opening (m) beyond the object's width while approaching.
 OPEN_MARGIN = grasping.OPEN_MARGIN
@@ -55,6 +56,9 @@ SPOT_GAP = 0.02
 #: An object put on what was dropped before needs this share of its footprint on tops level (within
 #: :data:`PILE_LEVEL`, m) with the highest one under it.
 MIN_SUPPORT, PILE_LEVEL = 0.6, 0.01
+#: A spot where the palm, clearing what lies beside it, would release the object this much (m) higher than
+#: the rim and the pile under it allow is not used.
+MAX_EXTRA_FALL = 0.03
 #: How many places in the box a drop tries (best first, this far apart, m) before it fails ``unreachable``.
 DROP_CANDIDATES, SPOT_SPREAD = 8, 0.04
 #: Within this distance (m) of the end of a move the arm counts as arrived, horizontally and vertically;
@@ -64,7 +68,11 @@ ARRIVED = 0.008
 ARRIVED_Z = 0.008
 GRASP_Z_TOLERANCE = 0.005
 VIA_TOLERANCE = 0.025
-CLOSE_MIN_TIME, CLOSE_MAX_TIME = 0.3, 0.8
+#: The fingers close at this speed (m/s of opening), so that they meet the object gently and the squeeze
+#: builds up; the grasp is judged once the command has closed fully, and fails ``slipped`` when the pads
+#: do not both touch the object within :data:`CLOSE_MAX_TIME` (s) after.
+CLOSE_SPEED = 0.3
+CLOSE_MAX_TIME = 0.5
 RELEASE_TIME = 0.4
 #: Simulated seconds a skill keeps looking for an object it cannot see before it fails ``not visible``.
 LOOK_TIME = 0.5
@@ -161,6 +169,8 @@ class Skill:
         return None
 
     def _fail(self, reason: str) -> Status:
+        if self.hand is not None and self.hand not in self.robot.held:
+            self.robot.arms[self.hand].payload = 0.0  # nothing in the hand any more
         self.status, self.reason = Status.FAILURE, reason
         return self.status
 
@@ -249,17 +259,26 @@ def plan_lift(robot: Robot, obs: Observation) -> grasping.GraspPlan:
     """The grasp of a seen object, lifting it off its support (a carry that follows rises above what lies
     on its way).
 
-    Of the directions the fingers may close along, the one whose palm stays clear of the neighbours'
-    tops (or, when none does, the one with the lowest neighbour under the palm) is taken, the object's
-    y side first."""
+    Of the directions the fingers may close along, the one whose palm stays clear of the neighbours' tops
+    and of the box walls (or, when none does, the one with the lowest of them under the palm) is taken,
+    the object's y side first."""
     options = []
-    for k in range(len(grasping.grip_directions(obs.size, obs.yaw))):
-        plan = grasping.plan(obs.position, obs.size, obs.yaw, direction=k)
+    for k in range(len(grasping.grip_directions(obs.size, obs.yaw, obs.shape))):
+        plan = grasping.plan(obs.position, obs.size, obs.yaw, direction=k, shape=obs.shape)
         palm_bottom = plan.grasp[2] + grasping.PALM_ABOVE_SITE
-        under = robot.top_under(grasping.palm_rectangle(plan.grasp, plan.yaw), exclude=obs.name)
+        palm = grasping.palm_rectangle(plan.grasp, plan.yaw)
+        under = max(robot.top_under(palm, exclude=obs.name), _wall_top_under(robot, palm))
         options.append((max(0.0, under - palm_bottom), k, plan))
     assert options, "checked by grasping.envelope"
     return min(options, key=lambda o: (o[0], o[1]))[2]
+
+
+def _wall_top_under(robot: Robot, rect) -> float:
+    """The box rim's height when ``rect`` overlaps the box's outline, the table's height otherwise."""
+    box, table = robot.world.scene.box, robot.world.scene.table
+    if rects_overlap(rect, (box.centre, box.outer_size, 0.0)):
+        return table.height + box.height
+    return table.height
 
 
 class Lift(Skill):
@@ -315,15 +334,17 @@ class Lift(Skill):
         self._go("approach", path, "grip", last_speed=SPEED_LOWER, last_z_tolerance=GRASP_Z_TOLERANCE)
 
     def _grip(self) -> None:
-        self.robot.arms[self.hand].set_opening(0.0)
+        self.robot.arms[self.hand].set_opening(0.0, speed=CLOSE_SPEED)
         self._enter("close")
 
     def _close(self) -> None:
-        t = self._in_phase()
-        if t < CLOSE_MIN_TIME:
+        t = self._in_phase() - (self.width + OPEN_MARGIN) / CLOSE_SPEED  # since the command closed fully
+        if t < 0.0:
             return
         if self.robot.holding(self.hand, self.object):
-            self.robot.arms[self.hand].move_to(self.lifted, self.rot, speed=0.2)
+            arm = self.robot.arms[self.hand]
+            arm.payload = self.robot.mass_of(self.object)  # the servos take its weight from here on
+            arm.move_to(self.lifted, self.rot, speed=0.2)
             self._enter("raise")
         elif t > CLOSE_MAX_TIME:
             self.robot.arms[self.hand].set_opening(self.width + OPEN_MARGIN)
@@ -389,12 +410,22 @@ def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DRO
                 continue  # it would lie on an edge and tip over
             ranked.append(((round(floor, 2), float(np.linalg.norm(c - corner))), c, floor))
     ranked.sort(key=lambda r: r[0])
+    # the palm, long across the grip, reaches over what lies in the box beside the spot: it must clear it
+    tops = [((pc[0], pc[1]), (2 * ph[0], 2 * ph[1]), 0.0, top) for pc, ph, top in robot.placed]
+    rim_release = table.height + box.height + RIM_CLEARANCE - grasping.PALM_ABOVE_SITE
     targets: list[DropTarget] = []
     for _, spot, floor in ranked:
         if any(np.linalg.norm(spot - t.release[:2]) < SPOT_SPREAD for t in targets):
             continue
-        # the fingers go down into the box as far as the palm clears the rim, and no further than the pile
-        release_z = max(floor + RELEASE_GAP + grip.depth, table.height + box.height + RIM_CLEARANCE - grasping.PALM_ABOVE_SITE)
+        palm = grasping.palm_rectangle(spot, yaw)
+        beside = max((top for c, sz, r, top in tops if rects_overlap(palm, (c, sz, r))), default=-math.inf)
+        # the fingers go down into the box as far as the palm clears the rim and what lies beside the spot,
+        # and no further than the pile under it
+        release_z = max(floor + RELEASE_GAP + grip.depth, rim_release)
+        palm_z = beside + RIM_CLEARANCE - grasping.PALM_ABOVE_SITE
+        if palm_z > release_z + MAX_EXTRA_FALL:
+            continue  # released that high above the pile it would fall too far and might tip over
+        release_z = max(release_z, palm_z)
         targets.append(DropTarget((spot, half + SPOT_GAP / 2, release_z - grip.depth + grip.height), np.array([spot[0], spot[1], release_z]), float(yaw)))
         if len(targets) == count:
             break
@@ -413,25 +444,41 @@ def plan_drop(robot: Robot, hand: str, q0: np.ndarray, start: np.ndarray, grip: 
     return None
 
 
+#: Points along a carry at which the obstacles under it are checked.
+CARRY_SAMPLES = 6
+
+
+def _obstacle_tops(robot: Robot, start: np.ndarray, end: np.ndarray, exclude: str) -> np.ndarray:
+    """The highest top the camera sees near each of :data:`CARRY_SAMPLES` points from ``start`` to ``end``
+    (and the box rim everywhere)."""
+    box, table = robot.world.scene.box, robot.world.scene.table
+    rim = table.height + box.height
+    return np.array([max(rim, robot.obstacle_top(start + f * (end - start), exclude=exclude, radius=CARRY_CORRIDOR))
+                     for f in np.linspace(0.0, 1.0, CARRY_SAMPLES)])
+
+
 def clear_height(robot: Robot, start: np.ndarray, end: np.ndarray, depth: float, exclude: str) -> float:
     """The grip-site height at which what hangs ``depth`` below it clears everything the camera sees near
     the straight line from ``start`` to ``end`` (and the box rim), by :data:`robot_sim.grasp.LIFT_CLEARANCE`."""
-    box, table = robot.world.scene.box, robot.world.scene.table
-    top = table.height + box.height
-    for f in np.linspace(0.0, 1.0, 6):
-        top = max(top, robot.obstacle_top(start + f * (end - start), exclude=exclude, radius=CARRY_CORRIDOR))
-    return top + grasping.LIFT_CLEARANCE + depth
+    return float(_obstacle_tops(robot, start, end, exclude).max()) + grasping.LIFT_CLEARANCE + depth
 
 
 def carry_path(robot: Robot, start: np.ndarray, end: np.ndarray, depth: float, exclude: str) -> list[np.ndarray]:
     """Via-points from ``start`` to ``end`` for what hangs ``depth`` below the grip site: up to
     :func:`clear_height` (when below it), across to above ``end`` (a straight line between two points at or
-    above that height stays above it), then down to ``end``."""
-    z = max(end[2], clear_height(robot, start, end, depth, exclude))
+    above that height stays above it), then down to ``end``.
+
+    When the straight line from ``start`` to above ``end`` already clears what lies under each point of it,
+    the rise is left out: a hand that starts high (the park posture beside the torso) goes there directly
+    instead of first climbing to where it may not reach."""
+    tops = _obstacle_tops(robot, start, end, exclude) + grasping.LIFT_CLEARANCE + depth
+    z = max(end[2], float(tops.max()))
+    above_end = np.array([end[0], end[1], z])
     path = []
-    if z > start[2] + 1e-3:
+    line = start[2] + np.linspace(0.0, 1.0, CARRY_SAMPLES) * (z - start[2])
+    if z > start[2] + 1e-3 and not np.all(line >= tops):
         path.append(np.array([start[0], start[1], z]))
-    path.append(np.array([end[0], end[1], z]))
+    path.append(above_end)
     if z > end[2] + 1e-3:
         path.append(end.copy())
     return path
@@ -490,6 +537,7 @@ class Drop(Skill):
 
     def _lower(self) -> None:
         self.robot.arms[self.hand].set_opening(self.grip.width + RELEASE_OPENING)  # not against the box walls
+        self.robot.arms[self.hand].payload = 0.0
         self.robot.held.pop(self.hand)
         self._enter("release")
 
@@ -503,7 +551,9 @@ class Drop(Skill):
         if not self.robot.arms[self.hand].move_done():
             return
         arm = self.robot.arms[self.hand]
-        arm.move_to(*arm.pose_of(arm.arm.park))  # out of the other arm's way
+        park, rot = arm.pose_of(arm.arm.park)
+        pos, _ = arm.commanded_pose()
+        arm.move_along(carry_path(self.robot, pos, park, grasping.PAD_TIP_BELOW_SITE, ""), rot)  # out of the other arm's way
         if self.cause:
             self._fail(self.cause)
             return
