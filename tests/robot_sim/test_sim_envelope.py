@@ -13,8 +13,8 @@ from robot_sim.world import World
 BOX = {"centre": [0.36, -0.42], "inner_size": [0.36, 0.22], "height": 0.12}
 
 
-def _robot(obj: dict) -> Robot:
-    return Robot(World(scene_from_dict({"box": BOX, "objects": [dict(obj, name="item", pose=[0.45, -0.05, 15])]}, "envelope")))
+def _robot(obj: dict, pose=(0.45, -0.05, 15)) -> Robot:
+    return Robot(World(scene_from_dict({"box": BOX, "objects": [dict(obj, name="item", pose=list(pose))]}, "envelope")))
 
 
 @pytest.mark.parametrize(
@@ -24,13 +24,17 @@ def _robot(obj: dict) -> Robot:
         {"size": [0.08, 0.10, 0.06], "mass": 0.3},
         {"size": [0.08, 0.10, 0.12], "mass": 0.4},
         {"size": [0.08, 0.09, 0.18], "mass": 0.5},
+        {"size": [0.08, 0.09, 0.25], "mass": 0.6},
+        {"size": [0.08, 0.10, 0.01], "mass": 0.1},
+        {"shape": "cylinder", "size": [0.07, 0.07, 0.25], "mass": 0.5},
         {"shape": "cylinder", "size": [0.10, 0.10, 0.10], "mass": 0.4},
         {"size": [0.10, 0.12, 0.10], "mass": 3.0},
     ],
-    ids=["2cm", "6cm", "12cm", "18cm", "cylinder-10cm", "3kg"],
+    ids=["2cm", "6cm", "12cm", "18cm", "25cm", "1cm-thin", "cylinder-25cm", "cylinder-10cm", "3kg"],
 )
-def test_objects_in_the_envelope_are_lifted_and_dropped_into_the_box(obj):
-    robot = _robot(obj)
+@pytest.mark.parametrize("pose", [(0.45, -0.05, 15), (0.62, -0.18, -70)], ids=["near", "far-turned"])
+def test_objects_in_the_envelope_are_lifted_and_dropped_into_the_box(obj, pose):
+    robot = _robot(obj, pose)
     start = robot.world.position("item")
     lift = skills.Lift(robot, "item")
     assert skills.run(robot, lift) is Status.SUCCESS, lift.reason
