@@ -38,7 +38,7 @@ from robot_sim.reasons import (  # noqa: F401  (the vocabulary, re-exported for 
     blocked,
 )
 from robot_sim.robot import Grasp, Robot
-from robot_sim.scene import _rects_overlap as rects_overlap
+from robot_sim.geometry import rects_overlap
 
 #: Opening (m) beyond the object's width while approaching.
 OPEN_MARGIN = grasping.OPEN_MARGIN
