@@ -5,7 +5,8 @@ Embed :class:`AdmissibleSubtaskSelector` in any tree, or build the whole task wi
 Modules: :mod:`bt_nodes.selector` (the selector and its blackboard records), :mod:`bt_nodes.subtask`
 (subtask subtrees: :class:`Thread`, :func:`subtask_tree`; :func:`build_tree`, the skill interface),
 :mod:`bt_nodes.hands` (run-time arm allocation), :mod:`bt_nodes.shared` (actions several subtasks
-share), :mod:`bt_nodes.synchronise` (fixed relations between threads at run time), :mod:`bt_nodes.display`
+share), :mod:`bt_nodes.synchronise` (fixed relations between threads at run time), :mod:`bt_nodes.gate`
+(the decorator both hold skills with), :mod:`bt_nodes.display`
 (text and DOT views) and :mod:`bt_nodes.ticklog` (the JSON-lines tick log).
 """
 

@@ -17,12 +17,12 @@ may run it; if that subtask is tried again, its retry runs it again, like every 
 
 from __future__ import annotations
 
-import typing
 from dataclasses import dataclass
 
 import py_trees
 from py_trees.common import Status
 
+from bt_nodes.gate import Gate
 from ttm.structure import TaskStructure
 
 
@@ -47,7 +47,7 @@ def occurrences(structure: TaskStructure) -> dict[str, Occurrence]:
             if not all(s.spans(a) for s in subtasks)}
 
 
-class RunOnce(py_trees.decorators.Decorator):
+class RunOnce(Gate):
     """One subtask's copy of a shared action: runs its skill unless another subtask runs or ran it.
 
     Args:
@@ -66,24 +66,12 @@ class RunOnce(py_trees.decorators.Decorator):
         if self.occurrence.owner == self.subtask:
             self.occurrence.done = False
 
-    def tick(self) -> typing.Iterator[py_trees.behaviour.Behaviour]:
-        """Tick the skill only while this copy owns the unfinished occurrence.
-
-        Yields:
-            the skill's behaviours while it runs, then this decorator.
-        """
+    def admits(self) -> bool:
+        """Claim the occurrence when nobody holds it; tick the skill only while this copy owns it, unfinished."""
         occurrence = self.occurrence
-        if self.status != Status.RUNNING:
-            self.initialise()
         if occurrence.owner is None:
             occurrence.owner, occurrence.done = self.subtask, False
-        if occurrence.owner == self.subtask and not occurrence.done:
-            yield from self.decorated.tick()
-        new_status = self.update()
-        if new_status != Status.RUNNING:
-            self.stop(new_status)
-        self.status = new_status
-        yield self
+        return occurrence.owner == self.subtask and not occurrence.done
 
     def update(self) -> Status:
         """SUCCESS once the occurrence is done (here or in another subtask); RUNNING while it runs; the

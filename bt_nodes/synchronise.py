@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import py_trees
 from py_trees.common import Status
 
+from bt_nodes.gate import Gate
 from ttm.allen import Relation
 from ttm.structure import FixedRelation
 
@@ -108,7 +109,7 @@ class Synchroniser:
         return None if done else f"waiting to {condition.rule.value} {b}"
 
 
-class RelationGate(py_trees.decorators.Decorator):
+class RelationGate(Gate):
     """Holds a skill's start and end until its fixed relations to other threads allow them.
 
     While held the gate is RUNNING without ticking the skill (holding an end means the skill has
@@ -135,26 +136,15 @@ class RelationGate(py_trees.decorators.Decorator):
                     return why
         return None
 
-    def tick(self) -> typing.Iterator[py_trees.behaviour.Behaviour]:
-        """Tick the skill only between its start and its end, then settle the status in :meth:`update`.
-
-        Yields:
-            the skill's behaviours while it runs, then this gate.
-        """
+    def admits(self) -> bool:
+        """Stamp the action ready, and started once its start is allowed; tick the skill only between its
+        start and its end."""
         sync, a = self.synchroniser, self.action
-        if self.status != Status.RUNNING:
-            self.initialise()
         if a not in sync.started:
             sync.ready.setdefault(a, sync.passes)
             if self._blocked(at_start=True) is None:
                 sync.started[a] = sync.passes
-        if a in sync.started and a not in sync.ended:
-            yield from self.decorated.tick()
-        new_status = self.update()
-        if new_status != Status.RUNNING:
-            self.stop(new_status)
-        self.status = new_status
-        yield self
+        return a in sync.started and a not in sync.ended
 
     def update(self) -> Status:
         """RUNNING while the start or the end is held or the skill runs; the skill's FAILURE otherwise."""
