@@ -129,13 +129,11 @@ def test_a_bimanual_demonstration_runs_as_a_bimanual_subtask_holding_the_bowl_th
                        {"name": "cup", "shape": "cylinder", "size": [0.07, 0.07, 0.09], "mass": 0.15, "pose": [0.38, -0.36, 0]}]}
     robot = Robot(World(scene_from_dict(doc, "bowl and cup")))
     monitor = Monitor(robot)
-    table = robot.world.scene.table.height
     ticks = []
 
     def record(r: Robot) -> None:
-        monitor(r)
-        ticks.append((r.time, r.holder("bowl"), r.holding("left", "bowl"), r.holding("right", "bowl"),
-                      float(r.world.position("bowl")[2] - 0.03 - table), r.holder("cup")))
+        monitor(r)  # in the hand: both pads of an arm on it, and it touches nothing but the robot
+        ticks.append((r.time, {side: r.holding(side, "bowl") for side in SIDES}, r.supported("bowl")))
 
     demos = [_bimanual_demo(k, s) for k, s in enumerate((0.0, 0.2, -0.15, 0.1))]
     result = run_mission(robot.world.scene, demos, robot=robot, on_tick=record)
@@ -145,15 +143,12 @@ def test_a_bimanual_demonstration_runs_as_a_bimanual_subtask_holding_the_bowl_th
     assert result.success, result.message
     assert sorted(result.objects_in_box) == ["bowl", "cup"]
     ended = {e.action: e for e in result.events if e.status == "success"}
-    assert ended["hold bowl"].hand != ended["lift cup"].hand  # two arms, chosen at run time
     holder = ended["hold bowl"].hand
-    # the cup's transport: from the tick it is first held to the end of its drop
-    transport = [t for t in ticks if t[5] is not None]
-    assert transport and transport[-1][0] <= ended["drop cup"].sim_time
-    during = [t for t in ticks if transport[0][0] <= t[0] <= ended["drop cup"].sim_time]
-    assert all(holder_ == holder for _, holder_, *_ in during)
-    assert all((left if holder == "left" else right) for _, _, left, right, _, _ in during)  # both pads on the bowl
-    assert min(lifted for *_, lifted, _ in during) > 0.01  # off the table the whole time
+    assert holder != ended["lift cup"].hand  # two arms, chosen at run time
+    # the cup's transport: from the end of its lift (off the table) to the end of its drop (released, retreated)
+    during = [t for t in ticks if ended["lift cup"].sim_time <= t[0] <= ended["drop cup"].sim_time]
+    assert len(during) > 50
+    assert all(held[holder] and not supported for _, held, supported in during)
     assert ended["drop bowl"].sim_time > ended["drop cup"].sim_time
     assert monitor.arm_contacts == [] and monitor.closest > 0.0
 
