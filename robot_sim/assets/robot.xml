@@ -27,8 +27,9 @@
       </default>
       <default class="finger">
         <joint type="slide" range="0 0.105" damping="10" armature="0.01"/>
-        <!-- friction grasp: stiff servo whose target lies inside the object, force capped -->
-        <position kp="800" kv="20" forcerange="-30 30" ctrlrange="0 0.105"/>
+        <!-- friction grasp: stiff servo whose target lies inside the object, force capped (50 N: with the
+             stiff contacts, 30 N let a 3 kg box creep 2.5 cm along the pads when carried at full reach) -->
+        <position kp="800" kv="20" forcerange="-50 50" ctrlrange="0 0.105"/>
         <geom type="box" contype="2" conaffinity="1" condim="4" friction="1.5 0.02 0.001"
               rgba="0.15 0.15 0.17 1" density="600"/>
       </default>
