@@ -7,11 +7,14 @@ from typing import Any
 
 import networkx as nx
 
+from ttm.action import Action, main_object
 from ttm.allen import Relation, parse_relation
 from ttm.errors import InputError
 from ttm.files import Invalid, array, fields, name as checked_name, shown
 
 STRUCTURE_FORMAT = "ttm-structure/1"
+SPANNING = frozenset({Relation.CONTAINS, Relation.STARTED_BY, Relation.FINISHED_BY, Relation.EQUALS})
+"""``a r b`` with r in this set: ``a`` spans ``b``, from b's start to its end or longer (a hold during a pour)."""
 
 
 @dataclass(frozen=True)
@@ -54,6 +57,24 @@ class Subtask:
     threads: tuple[tuple[str, ...], ...]
     kind: str
     relations: tuple[FixedRelation, ...] = ()
+
+    @property
+    def object(self) -> str | None:
+        """The object the subtask handles: the one most of its actions handle (ties: the first by name),
+        None when no action has one. Its name is the object most of its own actions handle, those no
+        other subtask shares, made unique (``soy_milk_2``); the two differ only where shared actions
+        outnumber its own."""
+        return main_object(self.typed_actions)
+
+    @property
+    def typed_actions(self) -> tuple[Action, ...]:
+        """Its actions as :class:`~ttm.action.Action` (verb and object)."""
+        return tuple(Action.parse(a) for a in self.actions)
+
+    def spans(self, action: str) -> bool:
+        """Whether ``action`` spans another action of the subtask (:data:`SPANNING`): it is hold-like, as
+        a ``hold bowl`` during the pour; a hold shared by several subtasks is held in each of them."""
+        return any(self.relation(action, b) in SPANNING for b in self.actions if b != action)
 
     def relation(self, a: str, b: str) -> Relation | None:
         """The fixed relation of action ``a`` to action ``b``, or None."""
@@ -135,6 +156,14 @@ class TaskStructure:
     def subtask_of(self, action: str) -> list[Subtask]:
         """The subtasks that contain ``action`` (more than one for a split shared action)."""
         return [s for s in self.subtasks if action in s.actions]
+
+    def shared_actions(self) -> dict[str, tuple[Subtask, ...]]:
+        """The actions in more than one subtask, each with those subtasks (in the structure's order)."""
+        where: dict[str, list[Subtask]] = {}
+        for s in self.subtasks:
+            for a in s.actions:
+                where.setdefault(a, []).append(s)
+        return {a: tuple(ss) for a, ss in where.items() if len(ss) > 1}
 
     @property
     def order(self) -> tuple[str, ...]:
