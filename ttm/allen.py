@@ -171,26 +171,26 @@ def _holding(ss, ee, es, se, mn) -> np.ndarray:
     )
 
 
-def _sign(d, mn) -> np.ndarray:
-    """-1, 0 or +1: d < -mn, |d| <= mn, d > mn (each relation of Table II is a conjunction of these)."""
-    return (d > mn).view(np.int8) - (d < -mn).view(np.int8)
-
-
 @functools.cache
 def _code_table() -> np.ndarray:
-    """Relation index for each of the 81 sign codes of (ss, ee, es, se), or -1 when not exactly one holds."""
+    """Relation index for each sign code ``27 s(ss) + 9 s(ee) + 3 s(es) + s(se)`` (-40 to 40, a negative
+    code read from the end), or -1 when not exactly one relation holds; s(d) is -1, 0 or +1 for d < -mn,
+    |d| <= mn, d > mn (each relation of Table II is a conjunction of these)."""
     signs = np.array(list(itertools.product((-1, 0, 1), repeat=4)), dtype=float) * 2.0
     holding = _holding(signs[:, 0], signs[:, 1], signs[:, 2], signs[:, 3], 1.0)
-    return np.where(holding.sum(axis=1) == 1, np.argmax(holding, axis=1), -1).astype(np.int64)
+    table = np.where(holding.sum(axis=1) == 1, np.argmax(holding, axis=1), -1).astype(np.int64)
+    return np.roll(table, -40)  # code c at index c: 0..40 from the start, -40..-1 from the end
 
 
-def _relation_codes(ss, ee, es, se, mn) -> np.ndarray:
-    code = 27 * _sign(ss, mn) + 9 * _sign(ee, mn) + 3 * _sign(es, mn) + _sign(se, mn) + 40
+_SIGN_WEIGHTS = np.array([27, 9, 3, 1], dtype=np.int8)
+
+
+def _relation_codes(d: np.ndarray, mn) -> np.ndarray:
+    """The relation index (or -1) of the differences ``d = (ss, ee, es, se)``, stacked on the first axis,
+    under margins ``mn`` (broadcast against ``d[0]``)."""
+    signs = (d > mn).view(np.int8) - (d < -mn).view(np.int8)
+    code = (_SIGN_WEIGHTS @ signs.reshape(4, -1)).reshape(signs.shape[1:])  # -40..40 fits int8
     return _code_table()[code]
-
-
-_CODES_NONE = len(RELATIONS)
-"""Stands for "not exactly one relation" when searching for the first unique code."""
 
 
 @functools.lru_cache(maxsize=64)
@@ -213,9 +213,13 @@ def relate_arrays(
     Inputs are validated by the caller (finite, start < end); ``margin`` must be >= 0.
     """
     xs, xe, ys, ye = (np.asarray(a, dtype=float) for a in (xs, xe, ys, ye))
-    ss, ee, es, se = xs - ys, xe - ye, xe - ys, xs - ye
+    d = np.empty((4, *xs.shape))
+    np.subtract(xs, ys, out=d[0])  # ss
+    np.subtract(xe, ye, out=d[1])  # ee
+    np.subtract(xe, ys, out=d[2])  # es
+    np.subtract(xs, ye, out=d[3])  # se
     size = np.minimum(xe - xs, ye - ys)
-    result = _relation_codes(ss, ee, es, se, np.minimum(size, margin))
+    result = _relation_codes(d, np.minimum(size, margin))
     ambiguous = np.flatnonzero(result < 0)
     if ambiguous.size:
         # Along the ladder m_n only decreases, and a difference d changes its sign code exactly at the
@@ -223,15 +227,14 @@ def relate_arrays(
         # four) steps where one of the pair's differences crosses finds the ladder's first unique code.
         ladder, rising = _margin_ladder(float(margin))
         a = ambiguous
-        diffs = np.abs(np.stack([ss[a], ee[a], es[a], se[a]], axis=1))
-        steps = np.minimum(np.searchsorted(rising, -diffs, side="right"), ladder.size - 1)  # first m < |d|
+        da = d[:, a]
+        steps = np.minimum(np.searchsorted(rising, -np.abs(da.T), side="right"), ladder.size - 1)  # first m < |d|
         mn = np.minimum(size[a, None], ladder[steps])
-        codes = _relation_codes(ss[a, None], ee[a, None], es[a, None], se[a, None], mn)
-        codes = np.where(codes >= 0, codes, _CODES_NONE)
-        order = np.argsort(steps, axis=1, kind="stable")
-        ordered = np.take_along_axis(codes, order, axis=1)
-        first = np.argmax(ordered < _CODES_NONE, axis=1)  # after the last crossing the crisp code holds
-        result[a] = ordered[np.arange(a.size), first]
+        codes = _relation_codes(da[:, :, None], mn)
+        # the unique code at the earliest of those steps (after the last crossing the crisp code holds;
+        # two candidates at one step share their margin, so their code)
+        first = np.where(codes >= 0, steps, ladder.size).argmin(axis=1)
+        result[a] = codes[np.arange(a.size), first]
     return result
 
 

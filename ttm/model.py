@@ -254,10 +254,11 @@ class TemporalTaskModel:
         for chunk in chunks(shown):
             x, y = pairs_of(shown, shown_at, chunk)
             lo, hi = i[x], i[y]  # ids ascend within a demonstration: lo < hi
-            add_pairs(self._together, lo, hi, np.zeros(len(lo), np.int64), 1, units[d[x]], _SAME)
-            ordered = t[x] != t[y]  # which came first, 0: lo, 1: hi (a tie counts for neither)
-            add_pairs(self._first, lo[ordered], hi[ordered], (t[y] < t[x])[ordered].astype(np.int64), 2,
-                       np.ones(int(ordered.sum()), dtype=np.int64), _OTHER_FIRST)
+            add_pairs(self._together, lo, hi, 0, 1, units[d[x]], _SAME, ascending=True)
+            tx, ty = t[x], t[y]
+            ordered = tx != ty  # which came first, 0: lo, 1: hi (a tie counts for neither)
+            add_pairs(self._first, lo[ordered], hi[ordered], (ty < tx)[ordered], 2,
+                      np.ones(int(ordered.sum()), dtype=np.int64), _OTHER_FIRST, ascending=True)
         self._total += int(units.sum())
         self._count += len(demos)
         self._peak = peak
@@ -295,7 +296,8 @@ class TemporalTaskModel:
 
     def _count_pairs(self, ids, starts, ends, units, offsets, sizes, demos: range) -> None:
         i, j = pairs_of(sizes, offsets, demos)
-        w = units[np.repeat(np.arange(demos.start, demos.stop), sizes[demos.start:demos.stop] * (sizes[demos.start:demos.stop] - 1) // 2)]
+        n = sizes[demos.start:demos.stop]
+        w = np.repeat(units[demos.start:demos.stop], n * (n - 1) // 2)  # each pair's weight
         a, b = ids[i], ids[j]
         keep = a != b
         i, j, a, b, w = i[keep], j[keep], a[keep], b[keep], w[keep]

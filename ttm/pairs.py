@@ -24,13 +24,14 @@ def pair_key(lo, hi):
     return np.asarray(lo, dtype=np.int64) * MAX_ACTIONS + hi
 
 
-def add_pairs(counts: SparseCounts, a: np.ndarray, b: np.ndarray, sub: np.ndarray, per: int, values: np.ndarray,
-               flip: np.ndarray) -> None:
+def add_pairs(counts: SparseCounts, a: np.ndarray, b: np.ndarray, sub: np.ndarray | int, per: int, values: np.ndarray,
+              flip: np.ndarray, ascending: bool = False) -> None:
     """Add ``values`` to the entries ``(pair(min(a, b), max(a, b)) * per + sub)``, where ``flip[sub]`` is
     ``sub`` seen from the other action of the pair (a relation's inverse).
 
     A large batch whose actions' pairs fit a dense array no larger than a few times its entries is
-    summed there first (exact integer sums either way; far fewer entries to merge).
+    summed there first (exact integer sums either way; far fewer entries to merge). ``ascending`` says
+    that ``a < b`` throughout, so a small batch is keyed as it is (``add`` one demonstration at a time).
     """
     if not len(a):
         return
@@ -48,6 +49,8 @@ def add_pairs(counts: SparseCounts, a: np.ndarray, b: np.ndarray, sub: np.ndarra
         both = dense[lo, hi] + dense[hi, lo][:, flip]  # (pairs, per), seen from the lower id
         pair, sub = np.nonzero(both)
         counts.add(pair_key(ids[lo[pair]], ids[hi[pair]]) * per + sub, both[pair, sub])
+    elif ascending:
+        counts.add(pair_key(a, b) * per + sub, values)
     else:
         up = a < b
         counts.add(pair_key(np.minimum(a, b), np.maximum(a, b)) * per + np.where(up, sub, flip[sub]), values)
@@ -77,6 +80,9 @@ def component_labels(n: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
 def chunks(sizes: np.ndarray) -> Iterator[range]:
     """Consecutive demonstrations whose pairs number about 2 million at a time (bounded memory)."""
     pairs_so_far = np.cumsum(sizes * (sizes - 1) // 2)
+    if len(sizes) and pairs_so_far[-1] <= 2_000_000:  # all at once (one demonstration, say)
+        yield range(len(sizes))
+        return
     start = 0
     while start < len(sizes):
         done = pairs_so_far[start - 1] if start else 0
@@ -87,6 +93,8 @@ def chunks(sizes: np.ndarray) -> Iterator[range]:
 
 def pairs_of(sizes: np.ndarray, offsets: np.ndarray, demos: range) -> tuple[np.ndarray, np.ndarray]:
     """Index pairs x < y of the items of each demonstration in ``demos`` (items from ``offsets``)."""
+    if len(demos) == 1 and offsets[demos[0]] == 0:  # one demonstration's own items (add)
+        return upper_pairs(int(sizes[demos[0]]))
     pairs = [upper_pairs(int(sizes[k])) for k in demos]
     if not pairs:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
