@@ -1,4 +1,9 @@
-"""Core benchmarks: relate over whole demonstrations, model updates, and inference at scale."""
+"""Core benchmarks: relate over whole demonstrations, model updates, and inference at scale.
+
+Times are this process's CPU time (``time.process_time``), best of several runs: on a machine shared with
+other jobs the wall time measures the load more than the code. Run with ``OPENBLAS_NUM_THREADS=1`` for
+the figures of the README (BLAS threads only add CPU time on matrices this small).
+"""
 
 from __future__ import annotations
 
@@ -30,9 +35,9 @@ def _demo(rng: random.Random, name: str, n_segments: int, actions: list[str]) ->
 def _best(fn, repeat: int = 3) -> float:
     times = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(time.process_time() - t0)
     return min(times)
 
 
@@ -81,12 +86,12 @@ def run(quick: bool = False) -> list[Row]:
     demos = [_demo(rng, f"d{k}", 40, actions) for k in range(n)]
     batched = _best(lambda: TemporalTaskModel().update(demos), 1 if not quick else 2)
     one = TemporalTaskModel()
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for d in demos[: n // 5]:
         one.add(d)
-    single = (time.perf_counter() - t0) / (n // 5)
-    rows.append(Row(f"update() with {n} demos x 40 segments", f"{batched:.2f} s", "10,000 < 2 s" if n == 10_000 else "", batched < 2 if n == 10_000 else None))
-    rows.append(Row("add() one at a time, per demonstration", f"{single * 1e6:.0f} us ({single * 1e4:.1f} s per 10k)"))
+    single = (time.process_time() - t0) / (n // 5)
+    rows.append(Row(f"update() with {n} demos x 40 segments (CPU)", f"{batched:.2f} s", "10,000 < 2 s" if n == 10_000 else "", batched < 2 if n == 10_000 else None))
+    rows.append(Row("add() one at a time, per demonstration (CPU)", f"{single * 1e6:.0f} us ({single * 1e4:.1f} s per 10k)"))
     # (c) infer and explain at 20, 100 and 300 actions (explain runs inference, then reads the trace)
     targets = {100: 0.005, 300: 0.025}
     for n_actions in (20, 100, 300):
@@ -94,10 +99,10 @@ def run(quick: bool = False) -> list[Row]:
         model.update(_task_demos(rng, n_actions, 30))
         t = _best(lambda: infer(model), 5)
         target = targets.get(n_actions)
-        rows.append(Row(f"infer, {len(model.actions)} actions", f"{t * 1e3:.1f} ms",
+        rows.append(Row(f"infer, {len(model.actions)} actions (CPU)", f"{t * 1e3:.1f} ms",
                         f"<= {target * 1e3:.0f} ms" if target else "", (t <= target) if target else None))
         a, b = sorted(model.actions)[:2]
-        rows.append(Row(f"explain, {len(model.actions)} actions", f"{_best(lambda: explain(model, a, b), 5) * 1e3:.1f} ms"))
+        rows.append(Row(f"explain, {len(model.actions)} actions (CPU)", f"{_best(lambda: explain(model, a, b), 5) * 1e3:.1f} ms"))
     return rows
 
 
