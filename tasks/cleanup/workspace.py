@@ -71,7 +71,6 @@ class Workspaces:
         self.scratch = mujoco.MjData(model)
         self.geoms = {s: [g for g in range(model.ngeom) if model.geom_bodyid[g] in robot.world.arms[s].bodies] for s in SIDES}
         self.arms = {s: _Arm() for s in SIDES}
-        self.waits = 0  # control ticks some skill waited for the other arm
 
     # -- postures --------------------------------------------------------------------------------
 
@@ -141,7 +140,6 @@ class Workspaces:
             self.arms[side] = _Arm(list(postures), list(pending), list(postures), busy=True)
             self.arms[other].yielding = False
             return None
-        self.waits += 1
         mover = self.arms[other]
         if mover.yielding and np.linalg.norm(self._now(other) - mover.claim[-1]) < ARRIVED:
             mover.yielding = False  # it is where it was sent, and still in the way: try another place
