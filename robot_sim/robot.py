@@ -70,6 +70,7 @@ class Robot:
         self.held: dict[str, Grasp] = {}
         self.dropped: list[str] = []
         self.placed: list[tuple[np.ndarray, np.ndarray, float]] = []
+        self._homing: set[str] = set()
         self._robot_bodies = frozenset().union(*(a.bodies for a in world.arms.values()))
         self._shoulders = {s: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, s[0] + "_shoulder") for s in SIDES}
 
@@ -87,6 +88,18 @@ class Robot:
         for arm in self.arms.values():
             arm.update()
         self.world.step(self.steps_per_tick)
+
+    def send_home(self, hand: str, path: list[np.ndarray], rot: np.ndarray) -> None:
+        """Move ``hand`` through the via-points ``path`` (ending at its park posture), out of the other arm's way."""
+        self.arms[hand].move_along(path, rot)
+        self._homing.add(hand)
+
+    def going_home(self, hand: str) -> bool:
+        """Whether ``hand`` is still on the way that :meth:`send_home` gave it (the arms collide: a skill of
+        the other arm waits until it is home)."""
+        if hand in self._homing and self.arms[hand].move_done():
+            self._homing.discard(hand)
+        return hand in self._homing
 
     def look(self, name: str) -> Observation:
         """What the head camera sees of ``name``; an object that does not exist is simply not seen."""

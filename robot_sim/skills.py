@@ -298,6 +298,9 @@ class Lift(Skill):
     first_phase = "looking"
 
     def _looking(self) -> None:
+        if any(self.robot.going_home(s) for s in self.robot.free_hands() if s != self.hand):
+            self._enter("looking")  # the other arm's way to its park posture may cross this one's: wait
+            return
         obs = self._look()
         if obs is None:
             return
@@ -553,7 +556,7 @@ class Drop(Skill):
         arm = self.robot.arms[self.hand]
         park, rot = arm.pose_of(arm.arm.park)
         pos, _ = arm.commanded_pose()
-        arm.move_along(carry_path(self.robot, pos, park, grasping.PAD_TIP_BELOW_SITE, ""), rot)  # out of the other arm's way
+        self.robot.send_home(self.hand, carry_path(self.robot, pos, park, grasping.PAD_TIP_BELOW_SITE, ""), rot)
         if self.cause:
             self._fail(self.cause)
             return

@@ -14,8 +14,28 @@ from robot_sim.arm import PARK, SIDES, ArmIndex, arm_index, key_id
 from robot_sim.scene import Scene, SceneError
 
 ROBOT_XML = pathlib.Path(__file__).parent / "assets" / "robot.xml"
-#: Collision bits: robot hands have contype 2 / conaffinity 1, so they touch the world but not each other.
-WORLD_CONTYPE, WORLD_CONAFFINITY = 1, 3
+#: Collision bits. Two geoms collide when the contype of either shares a bit with the conaffinity of the
+#: other; each geom's contype is its own bit, its conaffinity the bits of what it collides with:
+#:
+#: ======================  =======  ==============================================  =============
+#: geoms                   contype  collide with                                    conaffinity
+#: ======================  =======  ==============================================  =============
+#: fixtures (floor,        1        objects, hands                                  2|16|32 = 50
+#: table, box)
+#: objects                 2        fixtures, objects, hands                        1|2|16|32 = 51
+#: right arm's links       4        the left arm's links and hand                   8|32 = 40
+#: left arm's links        8        the right arm's links and hand                  4|16 = 20
+#: right hand (palm, pads) 16       fixtures, objects, the left arm                 1|2|8|32 = 43
+#: left hand               32       fixtures, objects, the right arm                1|2|4|16 = 23
+#: torso, head             0        nothing                                         0
+#: ======================  =======  ==============================================  =============
+#:
+#: So an arm never collides with itself and the two arms collide with each other, but the links (shoulder,
+#: upper arm, forearm, wrist) pass through objects, the table and the box: the motion keeps only the hand
+#: clear of them (with links colliding with objects too, forearms knock objects over and stall on the box
+#: rim). The robot's bits are in ``assets/robot.xml``.
+FIXTURE_CONTYPE, FIXTURE_CONAFFINITY = 1, 50
+OBJECT_CONTYPE, OBJECT_CONAFFINITY = 2, 51
 #: Objects slide a little less than the finger pads (1.5) grip.
 OBJECT_FRICTION = (1.0, 0.005, 0.0001)
 
@@ -40,10 +60,10 @@ def build_spec(scene: Scene) -> mujoco.MjSpec:
     box_geom = mujoco.mjtGeom.mjGEOM_BOX
 
     def static(body, name, pos, half, rgba):
-        body.add_geom(name=name, type=box_geom, pos=pos, size=half, rgba=rgba, contype=WORLD_CONTYPE, conaffinity=WORLD_CONAFFINITY)
+        body.add_geom(name=name, type=box_geom, pos=pos, size=half, rgba=rgba, contype=FIXTURE_CONTYPE, conaffinity=FIXTURE_CONAFFINITY)
 
     world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[3, 3, 0.1], rgba=[0.82, 0.84, 0.86, 1],
-                   contype=WORLD_CONTYPE, conaffinity=WORLD_CONAFFINITY)
+                   contype=FIXTURE_CONTYPE, conaffinity=FIXTURE_CONAFFINITY)
     t = scene.table
     table = world.add_body(name="table", pos=[t.centre[0], t.centre[1], t.height])
     static(table, "table_top", [0, 0, -0.02], [t.size[0] / 2, t.size[1] / 2, 0.02], [0.62, 0.48, 0.34, 1])
@@ -74,7 +94,7 @@ def build_spec(scene: Scene) -> mujoco.MjSpec:
         else:
             kind, size = box_geom, [s / 2 for s in o.size]
         body.add_geom(name=name, type=kind, size=size, mass=o.mass, rgba=list(o.colour),
-                      friction=list(OBJECT_FRICTION), contype=WORLD_CONTYPE, conaffinity=WORLD_CONAFFINITY)
+                      friction=list(OBJECT_FRICTION), contype=OBJECT_CONTYPE, conaffinity=OBJECT_CONAFFINITY)
 
     view_pos = np.array([t.centre[0] + 0.95, t.centre[1] - 0.85, t.height + 0.75])
     view_target = np.array([t.centre[0] - 0.15, t.centre[1] - 0.1, t.height + 0.15])

@@ -1,6 +1,8 @@
 <!-- A bimanual robot of primitives: fixed torso, head camera, two 7-DoF arms with parallel-jaw grippers.
      Frame: x forward, y left, z up; the table and the scene are added by robot_sim.world.
-     Arm links do not collide (no self-collision to manage); palms and finger pads do.
+     Collision bits (contype/conaffinity, documented in robot_sim/world.py): the arms collide with each other,
+     never with themselves; the hands (palm and pads) also with the table, the box and the objects; the
+     torso and head collide with nothing.
      Robot geoms are in group 1 so that the head camera's rays can leave them out. -->
 <mujoco model="bimanual">
   <compiler angle="radian" autolimits="true"/>
@@ -23,14 +25,14 @@
       <!-- servo targets are limited to the joint's range -->
       <position kp="600" kv="40" forcerange="-150 150" inheritrange="1"/>
       <default class="hand">
-        <geom contype="2" conaffinity="1" rgba="0.25 0.27 0.3 1" density="600"/>
+        <geom rgba="0.25 0.27 0.3 1" density="600"/>
       </default>
       <default class="finger">
         <joint type="slide" range="0 0.105" damping="10" armature="0.01"/>
         <!-- friction grasp: stiff servo whose target lies inside the object, force capped (50 N: with the
              stiff contacts, 30 N let a 3 kg box creep 2.5 cm along the pads when carried at full reach) -->
         <position kp="800" kv="20" forcerange="-50 50" ctrlrange="0 0.105"/>
-        <geom type="box" contype="2" conaffinity="1" condim="4" friction="1.5 0.02 0.001"
+        <geom type="box" condim="4" friction="1.5 0.02 0.001"
               rgba="0.15 0.15 0.17 1" density="600"/>
       </default>
     </default>
@@ -53,33 +55,33 @@
            j5 forearm roll, j6 wrist pitch, j7 hand roll; zero pose points forward along x -->
       <body name="r_shoulder" pos="0.10 -0.24 1.22" gravcomp="1">
         <joint name="r_j1" axis="0 1 0" range="-1.0 2.0"/>
-        <geom type="sphere" size="0.055"/>
+        <geom name="r_shoulder" type="sphere" size="0.055" contype="4" conaffinity="40"/>
         <body name="r_shoulder_yaw" gravcomp="1">
           <inertial pos="0 0 0" mass="0.2" diaginertia="2e-4 2e-4 2e-4"/>
           <joint name="r_j2" axis="0 0 1" range="-1.6 1.2"/>
           <body name="r_upper_arm" gravcomp="1">
             <joint name="r_j3" axis="1 0 0" range="-2.2 2.2"/>
-            <geom type="capsule" fromto="0 0 0 0.36 0 0" size="0.04"/>
+            <geom name="r_upper_arm" type="capsule" fromto="0 0 0 0.36 0 0" size="0.04" contype="4" conaffinity="40"/>
             <body name="r_forearm" pos="0.36 0 0" gravcomp="1">
               <joint name="r_j4" axis="0 1 0" range="-2.6 0.1"/>
-              <geom type="capsule" fromto="0 0 0 0.34 0 0" size="0.035"/>
+              <geom name="r_forearm" type="capsule" fromto="0 0 0 0.34 0 0" size="0.035" contype="4" conaffinity="40"/>
               <body name="r_wrist" pos="0.34 0 0" gravcomp="1">
                 <joint name="r_j5" axis="1 0 0" range="-2.6 2.6"/>
-                <geom type="sphere" size="0.035"/>
+                <geom name="r_wrist" type="sphere" size="0.035" contype="4" conaffinity="40"/>
                 <body name="r_wrist_pitch" gravcomp="1">
                   <inertial pos="0 0 0" mass="0.2" diaginertia="2e-4 2e-4 2e-4"/>
                   <joint name="r_j6" axis="0 1 0" range="-2.2 2.2"/>
                   <body name="r_hand" gravcomp="1" childclass="hand">
                     <joint name="r_j7" axis="1 0 0" range="-3.1 3.1"/>
-                    <geom name="r_palm" type="box" pos="0.03 0 0" size="0.02 0.125 0.025"/>
+                    <geom name="r_palm" type="box" pos="0.03 0 0" size="0.02 0.125 0.025" contype="16" conaffinity="43"/>
                     <site name="r_grip" pos="0.11 0 0" size="0.01" group="1" rgba="1 0.3 0.3 0.6"/>
                     <body name="r_finger_l" pos="0.09 0 0" gravcomp="1">
                       <joint name="r_finger_l" class="finger" axis="0 1 0"/>
-                      <geom name="r_pad_l" class="finger" pos="0 0.006 0" size="0.04 0.006 0.015"/>
+                      <geom name="r_pad_l" class="finger" pos="0 0.006 0" size="0.04 0.006 0.015" contype="16" conaffinity="43"/>
                     </body>
                     <body name="r_finger_r" pos="0.09 0 0" gravcomp="1">
                       <joint name="r_finger_r" class="finger" axis="0 -1 0"/>
-                      <geom name="r_pad_r" class="finger" pos="0 -0.006 0" size="0.04 0.006 0.015"/>
+                      <geom name="r_pad_r" class="finger" pos="0 -0.006 0" size="0.04 0.006 0.015" contype="16" conaffinity="43"/>
                     </body>
                   </body>
                 </body>
@@ -92,33 +94,33 @@
       <!-- left arm: the mirror image of the right one -->
       <body name="l_shoulder" pos="0.10 0.24 1.22" gravcomp="1">
         <joint name="l_j1" axis="0 1 0" range="-1.0 2.0"/>
-        <geom type="sphere" size="0.055"/>
+        <geom name="l_shoulder" type="sphere" size="0.055" contype="8" conaffinity="20"/>
         <body name="l_shoulder_yaw" gravcomp="1">
           <inertial pos="0 0 0" mass="0.2" diaginertia="2e-4 2e-4 2e-4"/>
           <joint name="l_j2" axis="0 0 1" range="-1.2 1.6"/>
           <body name="l_upper_arm" gravcomp="1">
             <joint name="l_j3" axis="1 0 0" range="-2.2 2.2"/>
-            <geom type="capsule" fromto="0 0 0 0.36 0 0" size="0.04"/>
+            <geom name="l_upper_arm" type="capsule" fromto="0 0 0 0.36 0 0" size="0.04" contype="8" conaffinity="20"/>
             <body name="l_forearm" pos="0.36 0 0" gravcomp="1">
               <joint name="l_j4" axis="0 1 0" range="-2.6 0.1"/>
-              <geom type="capsule" fromto="0 0 0 0.34 0 0" size="0.035"/>
+              <geom name="l_forearm" type="capsule" fromto="0 0 0 0.34 0 0" size="0.035" contype="8" conaffinity="20"/>
               <body name="l_wrist" pos="0.34 0 0" gravcomp="1">
                 <joint name="l_j5" axis="1 0 0" range="-2.6 2.6"/>
-                <geom type="sphere" size="0.035"/>
+                <geom name="l_wrist" type="sphere" size="0.035" contype="8" conaffinity="20"/>
                 <body name="l_wrist_pitch" gravcomp="1">
                   <inertial pos="0 0 0" mass="0.2" diaginertia="2e-4 2e-4 2e-4"/>
                   <joint name="l_j6" axis="0 1 0" range="-2.2 2.2"/>
                   <body name="l_hand" gravcomp="1" childclass="hand">
                     <joint name="l_j7" axis="1 0 0" range="-3.1 3.1"/>
-                    <geom name="l_palm" type="box" pos="0.03 0 0" size="0.02 0.125 0.025"/>
+                    <geom name="l_palm" type="box" pos="0.03 0 0" size="0.02 0.125 0.025" contype="32" conaffinity="23"/>
                     <site name="l_grip" pos="0.11 0 0" size="0.01" group="1" rgba="1 0.3 0.3 0.6"/>
                     <body name="l_finger_l" pos="0.09 0 0" gravcomp="1">
                       <joint name="l_finger_l" class="finger" axis="0 1 0"/>
-                      <geom name="l_pad_l" class="finger" pos="0 0.006 0" size="0.04 0.006 0.015"/>
+                      <geom name="l_pad_l" class="finger" pos="0 0.006 0" size="0.04 0.006 0.015" contype="32" conaffinity="23"/>
                     </body>
                     <body name="l_finger_r" pos="0.09 0 0" gravcomp="1">
                       <joint name="l_finger_r" class="finger" axis="0 -1 0"/>
-                      <geom name="l_pad_r" class="finger" pos="0 -0.006 0" size="0.04 0.006 0.015"/>
+                      <geom name="l_pad_r" class="finger" pos="0 -0.006 0" size="0.04 0.006 0.015" contype="32" conaffinity="23"/>
                     </body>
                   </body>
                 </body>

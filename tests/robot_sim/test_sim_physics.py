@@ -92,3 +92,59 @@ def test_the_monitor_sees_an_overlap_that_the_physics_makes():
     assert set(worst.geoms) == {"brick", "table_top"}
     assert 0.0 < worst.depth < 0.003  # v = 3.1 m/s on impact
     assert abs(world.position("brick")[2] - 0.775) < 0.001  # at rest on the table, not in it
+
+
+def test_the_collision_bits_are_as_documented(robot):
+    m = robot.model
+
+    def geoms(*bodies):
+        return [g for g in range(m.ngeom) if m.body(m.geom_bodyid[g]).name in bodies]
+
+    def collide(a, b):
+        return bool(m.geom_contype[a] & m.geom_conaffinity[b] or m.geom_contype[b] & m.geom_conaffinity[a])
+
+    links = {s: geoms(*(f"{s[0]}_{b}" for b in ("shoulder", "upper_arm", "forearm", "wrist"))) for s in ("right", "left")}
+    hands = {s: geoms(*(f"{s[0]}_{b}" for b in ("hand", "finger_l", "finger_r"))) for s in ("right", "left")}
+    fixtures = geoms("world", "table", "box")
+    fixtures = [g for g in fixtures if m.geom_contype[g]]  # the table's legs are for show
+    objects = geoms(*robot.world.scene.names)
+    torso = geoms("torso", "head")
+    assert all(len(v) == 4 for v in links.values()) and all(len(v) == 3 for v in hands.values())
+    for side, other in (("right", "left"), ("left", "right")):
+        own = links[side] + hands[side]
+        assert not any(collide(a, b) for a in own for b in own)
+        assert all(collide(a, b) for a in own for b in links[other] + hands[other])
+        assert all(collide(a, b) for a in hands[side] for b in fixtures + objects)
+        assert not any(collide(a, b) for a in links[side] for b in fixtures + objects)  # see world.py
+        assert not any(collide(a, b) for a in own for b in torso)
+    assert all(collide(a, b) for a in objects for b in objects + fixtures)
+
+
+def _crossing(robot):
+    """Both hands sent across the middle at the same height, each to where the other is going through."""
+    from robot_sim.control import top_down
+
+    monitor = PenetrationMonitor()
+    robot.world.on_step.append(monitor)
+    for side, y in (("right", 0.12), ("left", -0.12)):
+        robot.arms[side].move_to(np.array([0.42, y, 1.0]), top_down(0.0))
+    touched = set()
+    right, left = robot.world.arms["right"].bodies, robot.world.arms["left"].bodies
+    for _ in range(round(3.0 / robot.tick_period)):
+        robot.tick()
+        for g1, g2 in robot.data.contact.geom[: robot.data.ncon]:
+            b1, b2 = robot.model.geom_bodyid[g1], robot.model.geom_bodyid[g2]
+            if (b1 in right and b2 in left) or (b1 in left and b2 in right):
+                touched.add(tuple(sorted((robot.model.body(b1).name, robot.model.body(b2).name))))
+    return touched, monitor
+
+
+def test_arms_sent_through_each_other_collide_instead(robot):
+    touched, monitor = _crossing(robot)
+    assert touched  # the arms met
+    arm_pairs = [p for p in monitor.pairs() if {p.geoms[0][:2], p.geoms[1][:2]} == {"r_", "l_"}]
+    assert arm_pairs and all(p.depth < 0.01 for p in arm_pairs), arm_pairs[:3]
+    # and they stopped short of where they were sent: the grip sites are still on their own sides
+    site = {s: robot.data.site_xpos[robot.world.arms[s].site] for s in ("right", "left")}
+    assert site["right"][1] < site["left"][1]
+    assert robot.arms["right"].tracking_error() > 0.05 and robot.arms["left"].tracking_error() > 0.05
