@@ -6,8 +6,8 @@
      Robot geoms are in group 1 so that the head camera's rays can leave them out. -->
 <mujoco model="bimanual">
   <compiler angle="radian" autolimits="true"/>
-  <!-- 1 ms steps: a contact's time constant cannot be below two steps, and 2 ms contacts let the closing
-       finger pads (about 2 m/s) sink 3-7 mm into what they grip -->
+  <!-- 1 ms steps: a contact's time constant cannot be below two steps, and at 2 ms steps (solref 0.004)
+       finger pads striking at about 2 m/s sank 3-7 mm into what they gripped -->
   <option timestep="0.001" integrator="implicitfast" cone="elliptic" impratio="10"/>
   <visual>
     <quality shadowsize="1024"/>
@@ -17,7 +17,7 @@
   <default>
     <!-- every contact in the world (robot.world adds the table, box and objects under this default too):
          the stiffest stable time constant (two steps), critically damped, and an impedance of 0.95-0.99
-         within 1 mm, so that nothing rests or lands more than a few tenths of a millimetre deep -->
+         within 1 mm: what rests sinks a few tenths of a millimetre, a 2 kg box landing at 3 m/s 0.7 mm -->
     <geom solref="0.002 1" solimp="0.95 0.99 0.001"/>
     <default class="robot">
       <geom group="1" contype="0" conaffinity="0" rgba="0.72 0.74 0.78 1" density="800"/>
