@@ -18,8 +18,10 @@ DAMPING = 0.05
 MAX_STEP = 0.15
 #: Pull towards the rest posture in the null space of the task (per iteration).
 POSTURE_GAIN = 0.05
-#: Singular values below this share of the largest count as zero in the null-space projection.
-NULL_SPACE_RCOND = 1e-3
+#: :func:`solve` gives up when the error has not shrunk by 1 % over this many iterations.
+STALL_ITERATIONS = 20
+#: Damping of the null-space projection: small enough that the pull's leak into the task is negligible.
+NULL_SPACE_DAMPING = 1e-3
 #: Within this distance (m) of the target the pull stops, so that it neither biases nor stalls the solution.
 POSTURE_RADIUS = 0.01
 
@@ -62,7 +64,7 @@ def dls_step(
     Joint limits are handled by clamping: a joint the step would push past its limit is held there and the
     step solved again with the other joints (a plain clip would let the saturated joint absorb its share of
     the step for nothing, and the solve stalls short of targets the other joints reach). The pull is
-    projected onto the exact null space of the task (the undamped pseudo-inverse's), so that it never
+    projected onto the null space of the task with almost no damping, so that it never
     leaks into the task: a damped projection lets it pull the hand centimetres off a target near the edge
     of the workspace, where the Jacobian is nearly singular.
     """
@@ -74,11 +76,12 @@ def dls_step(
     for _ in range(len(q)):
         j = full * free
         jjt = j @ j.T
+        exact = jjt + NULL_SPACE_DAMPING**2 * np.eye(6)
         jjt[np.diag_indices(6)] += DAMPING**2
         dq = np.linalg.solve(jjt, err) @ j  # J^T (J J^T + l^2 I)^-1 err, as jjt is symmetric
         if posture_gain:
             p = pull * free
-            dq += p - np.linalg.pinv(j, rcond=NULL_SPACE_RCOND) @ (j @ p)
+            dq += p - np.linalg.solve(exact, j @ p) @ j
         scale = np.max(np.abs(dq)) / MAX_STEP
         if scale > 1:
             dq = dq / scale
@@ -106,18 +109,23 @@ def solve(
 ) -> IKResult:
     """Joint angles that put the arm's grip site at ``pos`` with orientation ``rot``, starting from ``q0``.
 
-    Stops early once within 0.5 mm and 0.005 rad. The pull to the rest posture stops within 1 cm of the
-    target, so that it does not bias the solution.
+    Stops early once within 0.5 mm and 0.005 rad, or once the error has shrunk by less than 1 % over
+    :data:`STALL_ITERATIONS` iterations (a target out of reach, or a local minimum: more iterations would not
+    get there). The pull to the rest posture stops within 1 cm of the target, so that it does not bias the
+    solution.
     """
     q = q0.copy()
+    history: list[float] = []
     for _ in range(iterations):
         forward(model, scratch, arm, q)
         err = pose_error(scratch, arm.site, pos, rot)
         if np.linalg.norm(err[:3]) < 5e-4 and np.linalg.norm(err[3:]) < 5e-3:
             break
+        history.append(float(np.linalg.norm(err)))
+        if len(history) > STALL_ITERATIONS and history[-1] > 0.99 * history[-1 - STALL_ITERATIONS]:
+            break
         gain = POSTURE_GAIN if np.linalg.norm(err[:3]) > POSTURE_RADIUS else 0.0
         q = np.clip(q + dls_step(model, scratch, arm, err, q, gain), arm.lower, arm.upper)
-    else:
-        forward(model, scratch, arm, q)
-        err = pose_error(scratch, arm.site, pos, rot)
+    forward(model, scratch, arm, q)
+    err = pose_error(scratch, arm.site, pos, rot)
     return IKResult(q=q, position_error=float(np.linalg.norm(err[:3])), rotation_error=float(np.linalg.norm(err[3:])))
