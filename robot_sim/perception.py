@@ -116,6 +116,8 @@ class HeadCamera:
         self._half_fovy = math.radians(model.cam_fovy[self.camera]) / 2
         # offscreen frames are 4:3; points outside the frame are not seen
         self._aspect = model.vis.global_.offwidth / model.vis.global_.offheight
+        self._frame: tuple = ()  # the world state the observations below were made in
+        self._seen: dict[str, Observation] = {}
 
     def _geom(self, name: str) -> int:
         if not isinstance(name, str):
@@ -179,9 +181,21 @@ class HeadCamera:
     def observe(self, data: mujoco.MjData, name: str) -> Observation:
         """Look for object ``name``: its pose and size only when enough of it is visible.
 
+        The camera sees a world state once: asked again about the same object before anything moved (the
+        same simulated time and body poses), it gives the same observation without casting its rays again.
+
         Raises:
             KeyError: for a name that is no object of the world.
         """
+        frame = (id(data), float(data.time), data.xpos.tobytes())
+        if frame != self._frame:
+            self._frame, self._seen = frame, {}
+        elif name in self._seen:
+            return self._seen[name]
+        self._seen[name] = seen = self._observe(data, name)
+        return seen
+
+    def _observe(self, data: mujoco.MjData, name: str) -> Observation:
         geom = self._geom(name)
         fraction = self._visible_fraction(data, geom)
         if fraction < self.min_visible_fraction:
@@ -193,9 +207,16 @@ class HeadCamera:
             name,
             fraction,
             True,
-            position=data.geom_xpos[geom].copy(),
+            position=_frozen(data.geom_xpos[geom]),
             yaw=0.0 if shape == "cylinder" else math.atan2(rot[1, 0], rot[0, 0]),
-            size=2 * (np.array([size[0], size[0], size[1]]) if shape == "cylinder" else size.copy()),
+            size=_frozen(2 * (np.array([size[0], size[0], size[1]]) if shape == "cylinder" else size)),
             shape=shape,
-            rotation=rot.copy(),
+            rotation=_frozen(rot),
         )
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    """A read-only copy: observations are shared by everyone who asks in the same world state."""
+    a = np.array(a, dtype=float)
+    a.flags.writeable = False
+    return a
