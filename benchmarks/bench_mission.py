@@ -1,7 +1,8 @@
 """The clean-up mission headless: wall time, real-time factor, control-loop cost against bare physics, jitter sweep.
 
-Random scenes (:func:`tasks.cleanup.random_scene`): 200 seeds with 2-8 objects each (the count drawn from
-the seed), the success rate and every failure by reason and seed; and the wall time of a 10-object mission.
+Random scenes (:func:`tasks.cleanup.random_scene`): 200 seeds (1000-1199, not the 0-99 the robot was
+tuned on) with 2-8 objects each (the count drawn from the seed), run on 2 processes, the success rate and
+every failure by reason and seed; and the wall time of 10-object missions.
 
 The control loop (behaviour-tree ticks, skill state machines, IK, perception, contact checks and the
 physics they drive) is timed alone and divided by the wall time of bare ``mj_step`` over the same
@@ -57,29 +58,35 @@ def _pictures() -> list[str]:
     return [str(p.relative_to(DOCS.parent)) for p in film(DOCS)]
 
 
-#: Random scenes of the sweep, and their object counts.
-RANDOM_SEEDS = 200
+#: Random scenes of the sweep (seeds the robot was not tuned on: tuning used 0-99), their object counts,
+#: and the processes they run on.
+RANDOM_SEEDS = range(1000, 1200)
 RANDOM_OBJECTS = (2, 8)
+RANDOM_WORKERS = 2
+#: 10-object missions timed (seeds outside the tuning range).
+TEN_OBJECT_SEEDS = (1000, 1001, 1002)
 
 
-def random_sweep(seeds: range) -> tuple[int, list[tuple[int, int, str]]]:
-    """Missions on random scenes: how many succeeded, and (seed, objects, first real failure or message) of
-    each that did not."""
+def _random_mission(_shared, seed: int) -> tuple[int, int, bool, str]:
+    """(seed, objects, success, first real failure or the selector's message) of one random mission."""
     import random
 
     from robot_sim.reasons import is_wait
 
-    ok, failures = 0, []
-    for seed in seeds:
-        n = random.Random(seed).randint(*RANDOM_OBJECTS)
-        rs = random_scene(seed, objects=n)
-        result = run_mission(rs.scene, rs.demonstrations)
-        if result.success:
-            ok += 1
-            continue
-        real = [a.reason for a in result.attempts if a.status == "failure" and not is_wait(a.reason)]
-        failures.append((seed, n, real[0] if real else result.message))
-    return ok, failures
+    n = random.Random(seed).randint(*RANDOM_OBJECTS)
+    rs = random_scene(seed, objects=n)
+    result = run_mission(rs.scene, rs.demonstrations)
+    real = [a.reason for a in result.attempts if a.status == "failure" and not is_wait(a.reason)]
+    return seed, n, result.success, "" if result.success else (real[0] if real else result.message)
+
+
+def random_sweep(seeds: range, workers: int = RANDOM_WORKERS) -> tuple[int, list[tuple[int, int, str]]]:
+    """Missions on random scenes: how many succeeded, and (seed, objects, first real failure or message) of
+    each that did not, in seed order."""
+    from ttm.parallel import LocalExecutor
+
+    runs = sorted(o.value for o in LocalExecutor(workers=workers, batch=1).map(_random_mission, None, list(seeds)))
+    return sum(ok for _, _, ok, _ in runs), [(seed, n, why) for seed, n, ok, why in runs if not ok]
 
 
 def run(quick: bool) -> list[Row]:
@@ -106,19 +113,20 @@ def run(quick: bool) -> list[Row]:
         Row(f"jittered missions (+-1 cm, {len(seeds)} seeds)", f"{succeeded}/{len(seeds)} succeeded", "all", succeeded == len(seeds)),
         Row("mission outcome", "success" if mission.success else f"FAILED: {mission.message}", "success", mission.success),
     ]
-    seeds = range(10 if quick else RANDOM_SEEDS)
+    seeds = RANDOM_SEEDS[:10] if quick else RANDOM_SEEDS
     ok, failures = random_sweep(seeds)
-    rows.append(Row(f"random scenes, {RANDOM_OBJECTS[0]}-{RANDOM_OBJECTS[1]} objects ({len(seeds)} seeds)",
+    rows.append(Row(f"random scenes, {RANDOM_OBJECTS[0]}-{RANDOM_OBJECTS[1]} objects (seeds {seeds[0]}-{seeds[-1]}, {RANDOM_WORKERS} processes)",
                     f"{ok}/{len(seeds)} ({100 * ok / len(seeds):.0f}%)", ">= 98%", ok >= 0.98 * len(seeds)))
     by_reason: dict[str, list[str]] = {}
     for seed, n, reason in failures:
         by_reason.setdefault(reason.split(";")[0][:60], []).append(f"{seed}({n})")
     for reason, where in sorted(by_reason.items(), key=lambda kv: -len(kv[1])):
         rows.append(Row(f"  failed: {reason}", f"{len(where)}: seeds {' '.join(where)}", "", None))
-    ten = random_scene(0, objects=10)
-    big = min((run_mission(ten.scene, ten.demonstrations) for _ in range(repeats)), key=lambda r: r.wall_time_s)
-    rows.append(Row("10-object random mission (seed 0) wall time", f"{big.wall_time_s:.2f} s ({'success' if big.success else 'failed'})",
-                    "< 10 s", big.wall_time_s < 10))
+    for seed in TEN_OBJECT_SEEDS[:1] if quick else TEN_OBJECT_SEEDS:
+        ten = random_scene(seed, objects=10)
+        big = min((run_mission(ten.scene, ten.demonstrations) for _ in range(repeats)), key=lambda r: r.wall_time_s)
+        rows.append(Row(f"10-object random mission (seed {seed}) wall time", f"{big.wall_time_s:.2f} s ({'success' if big.success else 'failed'}, "
+                        f"{big.sim_time_s:.0f} s simulated)", "< 10 s", big.wall_time_s < 10 and big.success))
     if not quick:
         rows.append(Row("pictures", ", ".join(_pictures()), "", None))
     return rows
