@@ -181,7 +181,12 @@ def run(quick: bool) -> list[Row]:
     targets = _targets(60 if quick else 400)
     seeds = MISSION_SEEDS[: 3 if quick else len(MISSION_SEEDS)]
     figures = {}
-    for name, context in (("DLS", contextlib.nullcontext), ("mink", using_mink)):
+    solvers = [("DLS", contextlib.nullcontext), ("mink", using_mink)]
+    try:
+        import mink  # noqa: F401  (optional: only this comparison needs it)
+    except ImportError:
+        solvers.pop()
+    for name, context in solvers:
         with context():
             share, error, per_solve = _reach(targets)
             ok, wall, steps = _missions(seeds)
@@ -194,4 +199,6 @@ def run(quick: bool) -> list[Row]:
             Row(f"{name}: wall time per controller IK step (median)", f"{tick:.0f} us", "", None),
             Row(f"{name}: random missions ({len(seeds)} seeds from {seeds[0]})", f"{ok}/{len(seeds)} succeeded, {wall:.1f} s wall", "", None),
         ]
+    if len(solvers) == 1:
+        rows.append(Row("mink", "not measured: mink is not installed (pip install mink daqp)", "", None))
     return rows
