@@ -151,7 +151,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         write_atomic(args.plot, plot(sweep, stats))
     if args.report:
-        write_atomic(args.report, report(sweep, stats))
+        write_atomic(args.report, report(sweep, stats, args.report))
     return 1 if stats.errors else 0
 
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import base64
 import html
 import io
+import os
+import shlex
 
 import numpy as np
 
@@ -97,9 +99,18 @@ def plot(sweep: Sweep, stats: Statistics | None = None) -> bytes:
     return buf.getvalue()
 
 
-def report(sweep: Sweep, stats: Statistics | None = None) -> str:
+def mission_page(path: str, index: int) -> str:
+    """Where the debugging page of mission ``index`` goes: beside the sweep's report ``path``."""
+    folder, name = os.path.split(path)
+    return os.path.join(folder, f"{os.path.splitext(name)[0]}.mission-{index}.html")
+
+
+def report(sweep: Sweep, stats: Statistics | None = None, path: str = "sweep.html") -> str:
     """A self-contained HTML page: the summary, the figure (when matplotlib is installed) and every failed
-    mission with its re-run command."""
+    mission with its re-run command, and the command that re-runs it writing its mission report page (the
+    tree, the timeline and the camera frames of ``ttm mission cleanup --report``) beside ``path``, where the
+    page's link points. The pages are not written by the sweep: a nightly sweep of thousands of missions
+    would render frames for every failure; a re-run is exact, so one command gives the page on demand."""
     s = stats or statistics(sweep.records)
     esc = html.escape
     try:
@@ -109,12 +120,15 @@ def report(sweep: Sweep, stats: Statistics | None = None) -> str:
     rows = []
     for reason, rs in s.reasons:
         for r in rs:
+            page = mission_page(path, r.index)
+            debug = f"{r.rerun()} --report {shlex.quote(page)}"
             rows.append(
                 f'<tr id="mission-{r.index}"><td><a href="#mission-{r.index}">#{r.index}</a></td>'
                 f"<td>{r.objects}</td><td>{esc(reason)}</td><td>{esc(str(r.mission.get('message', '')))}</td>"
-                f"<td><code>{esc(r.rerun())}</code></td></tr>")
+                f"<td><code>{esc(r.rerun())}</code></td>"
+                f'<td><a href="{esc(os.path.basename(page))}">mission page</a>, written by <code>{esc(debug)}</code></td></tr>')
     table = ("<table><tr><th>mission</th><th>objects</th><th>first reason</th><th>message</th>"
-             "<th>re-run</th></tr>\n" + "\n".join(rows) + "</table>") if rows else "<p>No mission failed.</p>"
+             "<th>re-run</th><th>debug</th></tr>\n" + "\n".join(rows) + "</table>") if rows else "<p>No mission failed.</p>"
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>ttm mission sweep</title>
 <style>body{{font-family:sans-serif;margin:2em}} pre{{background:#f4f4f4;padding:1em}}

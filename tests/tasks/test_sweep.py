@@ -147,6 +147,17 @@ def test_a_failed_mission_in_the_report_is_rerun_exactly_by_its_command(failing,
         assert main(words[1:] + ["--json"]) == 1
         again = json.loads(capsys.readouterr().out)
         assert {k: v for k, v in again.items() if k != "wall_time_s"} == r.outcome()["mission"]
+    # The debug column's command writes the mission's own report page where the sweep page links to it.
+    first = sweep.records[0]
+    href = f"r.mission-{first.index}.html"
+    assert f'<a href="{href}">mission page</a>' in page
+    debug = page.split(f'<a href="{href}">mission page</a>, written by <code>')[1].split("</code>")[0]
+    words = shlex.split(debug.replace("&#x27;", "'"))
+    assert words[-2:] == ["--report", str(tmp_path / href)]
+    assert main(words[1:] + ["--quiet"]) == 1
+    capsys.readouterr()
+    mission_page = (tmp_path / href).read_text()
+    assert mission_page.startswith("<!DOCTYPE html>") and "not visible" in mission_page
 
 
 def test_one_raising_mission_loses_no_other_result(failing, tmp_path, capsys):
