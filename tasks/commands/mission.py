@@ -16,6 +16,7 @@ import argparse
 import json
 import os
 import sys
+import threading
 import time
 import warnings
 
@@ -74,7 +75,10 @@ class _Viewer:
 
                 if not glfw.init():  # checked here: inside launch_passive's thread a failure would hang or vanish
                     raise RuntimeError("could not initialize GLFW")
+                before = set(threading.enumerate())
                 self.handle = mujoco.viewer.launch_passive(robot.model, robot.data, show_left_ui=False, show_right_ui=False)
+                # The viewer's render thread, which close() joins (launch_passive keeps no reference to it).
+                self.threads = [t for t in threading.enumerate() if t not in before]
             except Exception as e:  # noqa: BLE001 -- GLFW reports a display it cannot open in several ways
                 raise UsageError(f"--viewer: cannot open a window on DISPLAY={os.environ.get('DISPLAY', '')} "
                                  f"({start_error(e, said)}); run it under a virtual display: xvfb-run -a ttm mission "
@@ -98,15 +102,15 @@ class _Viewer:
         while self.handle.is_running():
             time.sleep(0.05)
 
-    def close(self, timeout: float = 5.0) -> None:
-        """Close the viewer and wait for its window to go: exiting while GLFW still tears it down
-        crashes the process (MuJoCo issue #790; seen here under Xvfb, where a short grace after the viewer
-        stops running avoids it)."""
+    def close(self, timeout: float = 30.0) -> None:
+        """Close the viewer and wait for its render thread to end: exiting while that thread still tears
+        the window down races atexit's ``glfw.terminate`` and crashes the process (MuJoCo issue #790; seen
+        here under Xvfb on a loaded machine, where a fixed grace after the viewer stopped running was not
+        always enough)."""
         self.handle.close()
         deadline = time.perf_counter() + timeout
-        while self.handle.is_running() and time.perf_counter() < deadline:
-            time.sleep(0.01)
-        time.sleep(0.2)
+        for thread in self.threads:
+            thread.join(max(0.0, deadline - time.perf_counter()))
 
 
 def plan(structure) -> str:
