@@ -22,8 +22,8 @@ import numpy as np
 
 from benchmarks import Row
 from robot_sim.scene import load_scene
-from robot_sim.world import World
 from tasks.cleanup import DEMONSTRATIONS, SCENE, random_scene
+from tasks.cleanup.arena import cleanup_world
 from tasks.cleanup.mission import jitter, run_mission
 from ttm.demonstration import load_demonstrations
 
@@ -32,7 +32,7 @@ DOCS = pathlib.Path(__file__).parents[1] / "docs"
 
 def _replay(scene, commands: list[tuple[float, np.ndarray]]) -> tuple[float, list[str]]:
     """Wall seconds of bare mj_step replaying ``(time, ctrl)`` per tick on a fresh world; and what ends in the box."""
-    world = World(scene)
+    world = cleanup_world(scene)
     model, data = world.model, world.data
     start = time.perf_counter()
     for t, ctrl in commands:
@@ -45,7 +45,7 @@ def _replay(scene, commands: list[tuple[float, np.ndarray]]) -> tuple[float, lis
 
 def _resting(scene, seconds: float) -> float:
     """Wall seconds of bare mj_step calls over ``seconds`` simulated seconds of the scene at rest."""
-    world = World(scene)
+    world = cleanup_world(scene)
     steps = round(seconds / world.model.opt.timestep)
     start = time.perf_counter()
     world.step(steps)

@@ -1,11 +1,13 @@
 """A MuJoCo bimanual robot: model, control, grasping and head-camera perception (mujoco and numpy only).
 
-Modules: :mod:`robot_sim.scene` (scene descriptions, JSON), :mod:`robot_sim.world` (the MjSpec-built world
-and its ground truth), :mod:`robot_sim.arm` (model indices of an arm), :mod:`robot_sim.ik` (damped least
+Modules: :mod:`robot_sim.scene` (scene descriptions, JSON), :mod:`robot_sim.arena` (task-neutral world
+building: the table arena attached to the robot, a task's fixtures, free objects), :mod:`robot_sim.world`
+(the compiled world and its ground truth), :mod:`robot_sim.arm` (model indices of an arm), :mod:`robot_sim.ik` (damped least
 squares on ``mj_jacSite``), :mod:`robot_sim.control` (Cartesian moves, gripper), :mod:`robot_sim.perception`
 (head-camera visibility with ``mj_multiRay``), :mod:`robot_sim.robot` (what skills may use),
 :mod:`robot_sim.skills` (``Locate``, ``Lift``, ``Drop`` as non-blocking state machines) and
-:mod:`robot_sim.camera_frames` (offscreen camera frames). The robot itself is ``assets/robot.xml``.
+:mod:`robot_sim.camera_frames` (offscreen camera frames). The robot itself is ``assets/robot.xml``, the table arena ``assets/arena.xml``;
+a task builds its own fixtures (the clean-up task's box: ``tasks.cleanup.arena``).
 
 Usage::
 
@@ -14,7 +16,7 @@ Usage::
     from robot_sim.robot import Robot
     from robot_sim import skills
 
-    robot = Robot(World(load_scene("scene.json")))
+    robot = Robot(World(load_scene("scene.json")))  # the table and the objects; a task adds its fixtures
     lift = skills.Lift(robot, "soy_milk")
     while lift.step() is skills.Status.RUNNING:   # decide, set targets
         robot.tick()                              # IK, servos, physics of one control tick

@@ -330,7 +330,7 @@ def _check_joints(robot: RobotStart, src: str) -> None:
 def _torso() -> tuple[tuple[tuple[float, float], tuple[float, float]], dict[str, list[tuple[float, float]]]]:
     """From the robot's model file (data, read once): the x and y extent of the torso's own geoms around the
     base, and the range of each arm joint (``r_j1``..``r_j7``, ``l_j1``..)."""
-    from robot_sim.world import ROBOT_XML  # the path only; world imports this module
+    from robot_sim.arena import ROBOT_XML  # the path only; arena imports this module
 
     root = ElementTree.parse(ROBOT_XML).getroot()
     torso = next(b for b in root.iter("body") if b.get("name") == "torso")

@@ -1,106 +1,39 @@
-"""The simulated world: the robot MJCF plus a table, an open box and the scene's objects, built with MjSpec."""
+"""The simulated world: the robot's model with the table arena, a task's fixtures and the scene's objects, compiled.
+
+The world is built by :mod:`robot_sim.arena` (where the collision bits are documented); this module compiles
+it and keeps its simulation state.
+"""
 
 from __future__ import annotations
 
-import pathlib
 import typing
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
-from robot_sim import container
+from robot_sim import arena, container
+from robot_sim.arena import ROBOT_XML  # noqa: F401  (where the robot's model file is, for its users)
 from robot_sim.arm import PARK, SIDES, ArmIndex, arm_index, key_id
 from robot_sim.scene import Scene, SceneError
 
-ROBOT_XML = pathlib.Path(__file__).parent / "assets" / "robot.xml"
-#: Collision bits. Two geoms collide when the contype of either shares a bit with the conaffinity of the
-#: other; each geom's contype is its own bit, its conaffinity the bits of what it collides with:
-#:
-#: ======================  =======  ==============================================  =============
-#: geoms                   contype  collide with                                    conaffinity
-#: ======================  =======  ==============================================  =============
-#: fixtures (floor,        1        objects, hands                                  2|16|32 = 50
-#: table, box)
-#: objects                 2        fixtures, objects, hands                        1|2|16|32 = 51
-#: right arm's links       4        the left arm's links and hand                   8|32 = 40
-#: left arm's links        8        the right arm's links and hand                  4|16 = 20
-#: right hand (palm, pads) 16       fixtures, objects, the left arm                 1|2|8|32 = 43
-#: left hand               32       fixtures, objects, the right arm                1|2|4|16 = 23
-#: torso, head             0        nothing                                         0
-#: ======================  =======  ==============================================  =============
-#:
-#: So an arm never collides with itself and the two arms collide with each other, but the links (shoulder,
-#: upper arm, forearm, wrist) pass through objects, the table and the box: the motion keeps only the hand
-#: clear of them (with links colliding with objects too, forearms knock objects over and stall on the box
-#: rim). The robot's bits are in ``assets/robot.xml``.
-FIXTURE_CONTYPE, FIXTURE_CONAFFINITY = 1, 50
-OBJECT_CONTYPE, OBJECT_CONAFFINITY = 2, 51
-#: Objects slide a little less than the finger pads (1.5) grip.
-OBJECT_FRICTION = (1.0, 0.005, 0.0001)
 
-
-def _look_at(pos: np.ndarray, target: np.ndarray) -> list[float]:
-    """``xyaxes`` of a camera at ``pos`` looking at ``target`` with world z up."""
-    forward = (target - pos) / np.linalg.norm(target - pos)
-    x = np.cross(forward, [0.0, 0.0, 1.0])
-    x /= np.linalg.norm(x)
-    return [*x, *np.cross(x, forward)]
-
-
-def build_spec(scene: Scene) -> mujoco.MjSpec:
-    """The robot with the scene added: floor, table, box (static) and objects (free boxes and cylinders), plus a view camera.
+def build_spec(scene: Scene, fixtures: typing.Iterable[arena.Fixture] = ()) -> mujoco.MjSpec:
+    """The robot with the table arena attached, then ``fixtures`` (a task's static bodies, such as the
+    clean-up's box), then the scene's objects as free bodies.
 
     Raises:
-        SceneError: for an object named like a body, geom or joint of the robot or the fixtures (``torso``).
+        SceneError: for an object named like a body, geom or joint of the robot, the arena or a fixture (``torso``).
     """
-    spec = mujoco.MjSpec.from_file(str(ROBOT_XML))
-    spec.body("torso").pos = [scene.robot.base[0], scene.robot.base[1], 0.0]
-    world = spec.worldbody
-    box_geom = mujoco.mjtGeom.mjGEOM_BOX
-
-    def static(body, name, pos, half, rgba):
-        body.add_geom(name=name, type=box_geom, pos=pos, size=half, rgba=rgba, contype=FIXTURE_CONTYPE, conaffinity=FIXTURE_CONAFFINITY)
-
-    world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[3, 3, 0.1], rgba=[0.82, 0.84, 0.86, 1],
-                   contype=FIXTURE_CONTYPE, conaffinity=FIXTURE_CONAFFINITY)
-    t = scene.table
-    table = world.add_body(name="table", pos=[t.centre[0], t.centre[1], t.height])
-    static(table, "table_top", [0, 0, -0.02], [t.size[0] / 2, t.size[1] / 2, 0.02], [0.62, 0.48, 0.34, 1])
-    for sx in (-1, 1):
-        for sy in (-1, 1):
-            table.add_geom(type=box_geom, pos=[sx * (t.size[0] / 2 - 0.04), sy * (t.size[1] / 2 - 0.04), -t.height / 2],
-                           size=[0.025, 0.025, t.height / 2 - 0.02], rgba=[0.45, 0.35, 0.25, 1], contype=0, conaffinity=0)
-
-    b = scene.box
-    box = world.add_body(name="box", pos=[b.centre[0], b.centre[1], t.height])
-    (ix, iy), w, h = (s / 2 for s in b.inner_size), b.wall / 2, b.height / 2
-    brown = [0.55, 0.4, 0.25, 1]
-    static(box, "box_bottom", [0, 0, w], [ix + 2 * w, iy + 2 * w, w], brown)
-    static(box, "box_front", [-(ix + w), 0, h], [w, iy + 2 * w, h], brown)
-    static(box, "box_back", [ix + w, 0, h], [w, iy + 2 * w, h], brown)
-    static(box, "box_left", [0, iy + w, h], [ix, w, h], brown)
-    static(box, "box_right", [0, -(iy + w), h], [ix, w, h], brown)
-
+    spec = arena.robot_spec(scene.robot.base)
+    arena.attach(spec, arena.table_arena(scene.table))
+    for fixture in fixtures:
+        fixture(spec, scene)
     taken = {e.name for e in (*spec.bodies, *spec.geoms, *spec.joints)}
     for name, place in scene.placements().items():
         if name in taken:
             raise SceneError(f"{scene.source}: object {name!r}: the name is taken by the robot or the world's fixtures; choose another")
-        o = scene.object(name)
-        body = world.add_body(name=name, pos=list(place.position), quat=[np.cos(place.yaw / 2), 0, 0, np.sin(place.yaw / 2)])
-        body.add_freejoint(name=name)
-        if o.shape == "cylinder":
-            kind, size = mujoco.mjtGeom.mjGEOM_CYLINDER, [o.size[0] / 2, o.size[2] / 2, 0]
-        else:
-            kind, size = box_geom, [s / 2 for s in o.size]
-        body.add_geom(name=name, type=kind, size=size, mass=o.mass, rgba=list(o.colour),
-                      friction=list(OBJECT_FRICTION), contype=OBJECT_CONTYPE, conaffinity=OBJECT_CONAFFINITY)
-
-    view_pos = np.array([t.centre[0] + 0.95, t.centre[1] - 0.85, t.height + 0.75])
-    view_target = np.array([t.centre[0] - 0.15, t.centre[1] - 0.1, t.height + 0.15])
-    cam = world.add_camera(name="overview", pos=view_pos, fovy=50)
-    cam.alt.type = mujoco.mjtOrientation.mjORIENTATION_XYAXES
-    cam.alt.xyaxes = _look_at(view_pos, view_target)
+        arena.add_free_object(spec, scene.object(name), place)
     return spec
 
 
@@ -119,13 +52,14 @@ class World:
     """
 
     def __init__(self, scene: Scene, settle: float = 0.3,
-                 on_step: typing.Iterable[typing.Callable[[mujoco.MjModel, mujoco.MjData], None]] = ()):
-        """Build the model, put the arms in their start posture (the robot's ``park`` keyframe, fingers half
-        open, unless the scene gives one) and let the objects settle for ``settle`` s (observed by
-        ``on_step`` already)."""
+                 on_step: typing.Iterable[typing.Callable[[mujoco.MjModel, mujoco.MjData], None]] = (),
+                 fixtures: typing.Iterable[arena.Fixture] = ()):
+        """Build the model (:func:`build_spec`, with a task's ``fixtures``), put the arms in their start
+        posture (the robot's ``park`` keyframe, fingers half open, unless the scene gives one) and let the
+        objects settle for ``settle`` s (observed by ``on_step`` already)."""
         self.scene = scene
         self.on_step = list(on_step)
-        self.model = build_spec(scene).compile()
+        self.model = build_spec(scene, fixtures).compile()
         self.data = mujoco.MjData(self.model)
         self.arms: dict[str, ArmIndex] = {side: arm_index(self.model, side) for side in SIDES}
         mujoco.mj_resetDataKeyframe(self.model, self.data, key_id(self.model, PARK))  # the objects as placed

@@ -1,6 +1,7 @@
 <!-- A bimanual robot of primitives: fixed torso, head camera, two 7-DoF arms with parallel-jaw grippers.
-     Frame: x forward, y left, z up; the table and the scene are added by robot_sim.world.
-     Collision bits (contype/conaffinity, documented in robot_sim/world.py): the arms collide with each other,
+     Frame: x forward, y left, z up. The world it stands in (floor, lights, table: assets/arena.xml) is attached
+     to it by robot_sim.arena, which also adds the scene's objects; a task adds its own fixtures (the clean-up's box).
+     Collision bits (contype/conaffinity, documented in robot_sim/arena.py): the arms collide with each other,
      never with themselves; the hands (palm and pads) also with the table, the box and the objects; the
      torso and head collide with nothing.
      Robot geoms are in group 1 so that the head camera's rays can leave them out. -->
@@ -15,7 +16,7 @@
   </visual>
 
   <default>
-    <!-- every contact in the world (robot.world adds the table, box and objects under this default too):
+    <!-- every contact in the world (the arena repeats it; the objects and a task's fixtures are added under it):
          the stiffest stable time constant (two steps), critically damped, and an impedance of 0.95-0.99
          within 1 mm: what rests sinks a few tenths of a millimetre, a 2 kg box landing at 3 m/s 0.7 mm -->
     <geom solref="0.002 1" solimp="0.95 0.99 0.001"/>
@@ -39,8 +40,6 @@
   </default>
 
   <worldbody>
-    <light name="key" pos="0.3 0.6 2.6" dir="0 -0.3 -1" diffuse="0.8 0.8 0.8" castshadow="true"/>
-    <light name="fill" pos="1.5 -1.0 2.0" dir="-0.6 0.4 -0.6" diffuse="0.35 0.35 0.35" castshadow="false"/>
     <body name="torso" childclass="robot">
       <geom name="pedestal" type="cylinder" pos="-0.05 0 0.35" size="0.14 0.35"/>
       <geom name="chest" type="box" pos="-0.02 0 1.0" size="0.11 0.2 0.23" rgba="0.35 0.45 0.65 1"/>

@@ -390,8 +390,8 @@ def _demonstrations(rng: random.Random, scene: Scene) -> tuple[Demonstration, ..
 def _occluded(scene: Scene) -> tuple[str, ...]:
     """The objects the head camera does not see once the scene has settled."""
     from robot_sim.perception import HeadCamera
-    from robot_sim.world import World
+    from tasks.cleanup.arena import cleanup_world
 
-    world = World(scene)
+    world = cleanup_world(scene)
     camera = HeadCamera(world.model)
     return tuple(n for n in scene.names if not camera.observe(world.data, n).visible)

@@ -21,7 +21,7 @@ from bt_nodes import Attempt as SelectorAttempt
 from bt_nodes.ticklog import TickLogVisitor
 from robot_sim.robot import Robot
 from robot_sim.scene import Scene
-from robot_sim.world import World
+from tasks.cleanup.arena import cleanup_world
 from tasks.cleanup.doable import doable
 from tasks.cleanup.skills import SkillEvent, skill_library
 from tasks.cleanup.workspace import Workspaces
@@ -194,7 +194,7 @@ def run_mission(
     """
     wall = time.perf_counter()
     learned = learn(demonstrations)
-    robot = robot or Robot(World(scene))
+    robot = robot or Robot(cleanup_world(scene))
     events: list[SkillEvent] = []
     bimanual = any(len(s.threads) > 1 for s in learned.subtasks)
     workspaces = Workspaces(robot) if concurrent or bimanual else None

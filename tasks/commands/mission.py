@@ -138,8 +138,8 @@ def run(args: argparse.Namespace) -> int:
     from bt_nodes.display import text
     from robot_sim.robot import Robot
     from robot_sim.scene import SceneError, load_scene
-    from robot_sim.world import World
     from tasks.cleanup import DEMONSTRATIONS, SCENE, random_scene
+    from tasks.cleanup.arena import cleanup_world
     from tasks.cleanup.doable import MissingObjects, NothingToDo
     from tasks.cleanup.mission import jitter, run_mission
     from tasks.cleanup.record import Recorder
@@ -181,7 +181,7 @@ def run(args: argparse.Namespace) -> int:
     recorder = Recorder(args.record, camera=args.camera, timeline=timeline) if args.record else None
     try:
         scene = jitter(generated.scene if generated else load_scene(args.scene or SCENE), args.seed)
-        robot = Robot(World(scene))  # building the world checks the object names against the robot's
+        robot = Robot(cleanup_world(scene))  # building the world checks the object names against the robot's
     except SceneError as e:
         raise InputError(str(e)) from None
     frames = ReportFrames(flag=f"--report {args.report}") if report else None

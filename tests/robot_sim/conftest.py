@@ -6,8 +6,8 @@ import pathlib
 import pytest
 
 from robot_sim.scene import load_scene, scene_from_dict
-from robot_sim.world import World
 from robot_sim.robot import Robot
+from tasks.cleanup.arena import cleanup_world
 
 CLEANUP_SCENE = pathlib.Path(__file__).parents[2] / "tasks" / "cleanup" / "scene.json"
 
@@ -25,7 +25,7 @@ def cleanup_doc() -> dict:
 @pytest.fixture
 def robot() -> Robot:
     """The robot in a fresh clean-up world."""
-    return Robot(World(load_scene(CLEANUP_SCENE)))
+    return Robot(cleanup_world(load_scene(CLEANUP_SCENE)))
 
 
 @pytest.fixture
@@ -34,6 +34,6 @@ def make_robot(cleanup_doc):
 
     def make(*extra: dict) -> Robot:
         doc = dict(cleanup_doc, objects=cleanup_doc["objects"] + list(extra))
-        return Robot(World(scene_from_dict(doc, "test scene")))
+        return Robot(cleanup_world(scene_from_dict(doc, "test scene")))
 
     return make

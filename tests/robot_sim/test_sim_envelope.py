@@ -8,13 +8,13 @@ from robot_sim import skills
 from robot_sim.robot import Robot
 from robot_sim.scene import scene_from_dict
 from robot_sim.skills import Status
-from robot_sim.world import World
+from tasks.cleanup.arena import cleanup_world
 
 BOX = {"centre": [0.36, -0.42], "inner_size": [0.36, 0.22], "height": 0.12}
 
 
 def _robot(obj: dict, pose=(0.45, -0.05, 15)) -> Robot:
-    return Robot(World(scene_from_dict({"box": BOX, "objects": [dict(obj, name="item", pose=list(pose))]}, "envelope")))
+    return Robot(cleanup_world(scene_from_dict({"box": BOX, "objects": [dict(obj, name="item", pose=list(pose))]}, "envelope")))
 
 
 @pytest.mark.parametrize(

@@ -7,6 +7,7 @@ from robot_sim.arm import PARK, READY, key_id
 from robot_sim.robot import Robot
 from robot_sim.scene import load_scene, scene_from_dict
 from robot_sim.world import PenetrationMonitor, World
+from tasks.cleanup.arena import cleanup_world
 
 
 def test_every_actuator_has_a_ctrlrange_within_its_joints_range(robot):
@@ -61,7 +62,7 @@ def test_no_penetration_deeper_than_3_mm_at_any_physics_step_of_the_default_miss
 
     scene = load_scene(SCENE)
     monitor = PenetrationMonitor()
-    world = World(scene, on_step=[monitor])
+    world = cleanup_world(scene, on_step=[monitor])
     result = run_mission(scene, load_demonstrations(DEMONSTRATIONS), robot=Robot(world))
     assert result.success
     # every physics step was seen, the world's settling included, not one per control tick
@@ -115,7 +116,7 @@ def test_the_collision_bits_are_as_documented(robot):
         assert not any(collide(a, b) for a in own for b in own)
         assert all(collide(a, b) for a in own for b in links[other] + hands[other])
         assert all(collide(a, b) for a in hands[side] for b in fixtures + objects)
-        assert not any(collide(a, b) for a in links[side] for b in fixtures + objects)  # see world.py
+        assert not any(collide(a, b) for a in links[side] for b in fixtures + objects)  # see robot_sim/arena.py
         assert not any(collide(a, b) for a in own for b in torso)
     assert all(collide(a, b) for a in objects for b in objects + fixtures)
 

@@ -6,7 +6,7 @@ import random
 import pytest
 
 from robot_sim.scene import SceneError, load_scene
-from robot_sim.world import World
+from tasks.cleanup.arena import cleanup_world
 
 
 def test_cleanup_scene_puts_the_milk_on_the_rusk(cleanup_path):
@@ -81,7 +81,7 @@ def test_an_object_named_like_a_part_of_the_robot_or_the_box_is_an_error_naming_
     cleanup_doc["objects"][2]["name"] = name
     scene = load_scene(_write(tmp_path, cleanup_doc))
     with pytest.raises(SceneError, match=f"my_scene.json: object '{name}': the name is taken by the robot"):
-        World(scene)
+        cleanup_world(scene)
 
 
 def test_a_file_that_is_not_text_is_a_scene_error(tmp_path):

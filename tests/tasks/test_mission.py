@@ -8,8 +8,8 @@ import pytest
 from robot_sim.perception import HeadCamera
 from robot_sim.scene import load_scene
 from robot_sim.skills import LOOK_TIME
-from robot_sim.world import World
 from tasks.cleanup import DEMONSTRATIONS, HERE, SCENE
+from tasks.cleanup.arena import cleanup_world
 from tasks.cleanup.mission import jitter, run_mission
 from ttm.demonstration import load_demonstrations
 
@@ -94,7 +94,7 @@ def test_the_occlusion_holds_for_all_20_jitter_seeds():
     """The perception premise of the mission for every seed of the sweep: hidden bars, visible milk and rusk."""
     base = load_scene(SCENE)
     for seed in range(20):
-        world = World(jitter(base, seed), settle=0.02)
+        world = cleanup_world(jitter(base, seed), settle=0.02)
         camera = HeadCamera(world.model)
         seen = {n: camera.observe(world.data, n).visible for n in base.names}
         assert seen == {"rusk": True, "soy_milk": True, "cereal_bars": False}, seed
@@ -124,7 +124,7 @@ def test_skill_behaviours_leave_the_clock_to_the_mission_loop():
     from robot_sim.robot import Robot
     from tasks.cleanup.skills import skill_library
 
-    robot = Robot(World(load_scene(SCENE)))
+    robot = Robot(cleanup_world(load_scene(SCENE)))
     lift = skill_library(robot, [])["lift"]
     right, left = HandSlot("a"), HandSlot("b")
     right.side, left.side = "right", "left"

@@ -11,8 +11,8 @@ from robot_sim import skills
 from robot_sim.robot import Robot
 from robot_sim.scene import scene_from_dict
 from robot_sim.skills import Status
-from robot_sim.world import World
 from tasks.cleanup import DEMONSTRATIONS, SCENE
+from tasks.cleanup.arena import cleanup_world
 from tasks.cleanup.mission import run_mission
 from tests.tasks.mission_demos import lift_drop_demos
 from ttm.demonstration import load_demonstrations
@@ -47,7 +47,7 @@ def test_an_object_only_the_left_arm_reaches_is_taken_by_the_left_arm():
         "box": {"centre": [0.42, 0.0], "inner_size": [0.2, 0.24], "height": 0.1},
         "objects": [{"name": "tea", "size": [0.07, 0.1, 0.06], "mass": 0.2, "pose": [0.45, 0.5, 0]}],
     }
-    robot = Robot(World(scene_from_dict(doc, "left only")))
+    robot = Robot(cleanup_world(scene_from_dict(doc, "left only")))
     chooser_scene = robot.world.scene
     result = run_mission(chooser_scene, lift_drop_demos(["tea"]), robot=robot)
     assert result.success, result.message
@@ -89,7 +89,7 @@ def _move_box(robot: Robot, centre) -> None:
 
 
 def test_a_drop_made_impossible_puts_the_object_back_and_frees_the_arm(robot_in_cleanup=None):
-    robot = Robot(World(scene_from_dict(json.loads(SCENE.read_text()), "cleanup")))
+    robot = Robot(cleanup_world(scene_from_dict(json.loads(SCENE.read_text()), "cleanup")))
     start = robot.world.position("soy_milk")
     lift = skills.Lift(robot, "soy_milk")
     assert skills.run(robot, lift) is Status.SUCCESS
@@ -132,7 +132,7 @@ def test_a_pile_rising_above_the_rim_is_in_the_box():
             {"name": "c", "size": [0.1, 0.1, 0.05], "mass": 0.2, "pose": [0.6, 0.2, 0]},
         ],
     }
-    world = World(scene_from_dict(doc, "pile"))
+    world = cleanup_world(scene_from_dict(doc, "pile"))
     table = world.scene.table.height
     for name, z in (("a", 0.035), ("b", 0.09)):  # a on the bottom, b on a: its top is above the rim
         adr = world.model.jnt_qposadr[world.model.body_jntadr[world.body(name)]]

@@ -39,10 +39,10 @@ def test_recorder_writes_an_animated_gif_of_the_moving_arm(tmp_path):
     from robot_sim.robot import Robot
     from robot_sim.scene import load_scene
     from robot_sim.skills import Lift
-    from robot_sim.world import World
+    from tasks.cleanup.arena import cleanup_world
     from tasks.cleanup.record import Recorder
 
-    robot = Robot(World(load_scene(SCENE)))
+    robot = Robot(cleanup_world(load_scene(SCENE)))
     recorder = Recorder(tmp_path / "run.gif", fps=10, width=160, height=120)
     lift = Lift(robot, "soy_milk")
     start = robot.time

@@ -10,8 +10,8 @@ import pytest
 from robot_sim.arm import SIDES
 from robot_sim.robot import Robot
 from robot_sim.scene import scene_from_dict
-from robot_sim.world import World
 from tasks.cleanup import SCENE
+from tasks.cleanup.arena import cleanup_world
 from tasks.cleanup.mission import run_mission
 from tasks.cli import main
 from tests.tasks.mission_demos import lift_drop_demos
@@ -76,7 +76,7 @@ def concurrent_run():
     orders = [["soy_milk", "cereal_bars", "rusk", "tea", "jam"], ["tea", "soy_milk", "jam", "rusk", "cereal_bars"],
               ["jam", "tea", "cereal_bars", "soy_milk", "rusk"], ["cereal_bars", "jam", "soy_milk", "tea", "rusk"],
               ["soy_milk", "tea", "rusk", "jam", "cereal_bars"]]
-    robot = Robot(World(scene_from_dict(doc, "default scene and two free objects")))
+    robot = Robot(cleanup_world(scene_from_dict(doc, "default scene and two free objects")))
     monitor = Monitor(robot)
     start = robot.time
     result = run_mission(robot.world.scene, lift_drop_demos(*orders), robot=robot, on_tick=monitor, concurrent=True)
@@ -127,7 +127,7 @@ def test_a_bimanual_demonstration_runs_as_a_bimanual_subtask_holding_the_bowl_th
     doc = {"box": {"centre": [0.5, 0.0], "inner_size": [0.26, 0.22], "height": 0.1},
            "objects": [{"name": "bowl", "shape": "cylinder", "size": [0.12, 0.12, 0.06], "mass": 0.2, "pose": [0.38, 0.36, 0]},
                        {"name": "cup", "shape": "cylinder", "size": [0.07, 0.07, 0.09], "mass": 0.15, "pose": [0.38, -0.36, 0]}]}
-    robot = Robot(World(scene_from_dict(doc, "bowl and cup")))
+    robot = Robot(cleanup_world(scene_from_dict(doc, "bowl and cup")))
     monitor = Monitor(robot)
     ticks = []
 

@@ -10,8 +10,8 @@ import pytest
 from robot_sim import grasp
 from robot_sim.perception import HeadCamera
 from robot_sim.scene import scene_from_dict, scene_to_dict
-from robot_sim.world import World
 from tasks.cleanup import RandomScene, random_scene
+from tasks.cleanup.arena import cleanup_world
 from tasks.cli import main
 
 SEEDS = range(40)
@@ -53,7 +53,7 @@ def test_objects_lie_in_the_grasp_envelope_at_any_yaw(scenes):
 
 def test_scenes_settle_in_simulation_and_the_camera_agrees_with_the_summary(scenes):
     for rs in scenes[:12]:
-        world = World(rs.scene, settle=0.5)
+        world = cleanup_world(rs.scene, settle=0.5)
         placed = rs.scene.placements()
         for name, p in placed.items():  # nothing falls over or slides off its support
             assert np.linalg.norm(world.position(name) - p.position) < 0.01, (rs.seed, name)
@@ -108,7 +108,7 @@ def test_bad_random_scene_arguments_exit_2(capsys, argv, message):
 
 def test_cylinders_are_seen_with_their_size_and_no_yaw(scenes):
     rs = next(rs for rs in scenes if any(o.shape == "cylinder" and o.name not in rs.occluded for o in rs.scene.objects))
-    world = World(rs.scene)
+    world = cleanup_world(rs.scene)
     o = next(o for o in rs.scene.objects if o.shape == "cylinder" and o.name not in rs.occluded)
     obs = HeadCamera(world.model).observe(world.data, o.name)
     assert obs.visible and obs.shape == "cylinder" and obs.yaw == 0.0

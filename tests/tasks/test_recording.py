@@ -16,8 +16,8 @@ import pytest
 from robot_sim.robot import Robot
 from robot_sim.scene import load_scene
 from robot_sim.skills import Lift
-from robot_sim.world import World
 from tasks.cleanup import DEMONSTRATIONS, SCENE
+from tasks.cleanup.arena import cleanup_world
 from tasks.cleanup.mission import run_mission
 from tasks.cleanup.record import Recorder, font, frame_strip, strip_moments
 from tasks.cli import main
@@ -30,7 +30,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 def _film(tmp_path, **cameras):
     """The same 0.3 s of the arm reaching for the milk, filmed by one recorder per camera setting."""
-    robot = Robot(World(load_scene(SCENE)))
+    robot = Robot(cleanup_world(load_scene(SCENE)))
     recorders = {name: Recorder(tmp_path / f"{name}.gif", fps=10, width=200, height=150, camera=c) for name, c in cameras.items()}
     lift = Lift(robot, "soy_milk")
     start = robot.time
