@@ -122,7 +122,7 @@ def test_bad_parameters():
     m = model_of(SYNTHETIC)
     with pytest.raises(InputError, match="unknown inference parameter"):
         infer(m, treshold=0.3)
-    with pytest.raises(InputError, match="contradiction must be a number in"):
+    with pytest.raises(InputError, match="inference parameters: contradiction must be a number >= 0 and <= 1, got 2"):
         infer(m, contradiction=2)
 
 

@@ -6,6 +6,7 @@ from dataclasses import dataclass, fields
 from typing import Mapping
 
 from ttm.errors import InputError
+from ttm.files import at, number
 
 
 @dataclass(frozen=True)
@@ -33,10 +34,9 @@ class InferenceParams:
     dominance: float = 0.5
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v <= 1.0:
-                raise InputError(f"inference parameter {f.name} must be a number in [0, 1], got {v!r}")
+        with at("inference parameters"):
+            for f in fields(self):
+                number(getattr(self, f.name), f.name, 0.0, 1.0)
 
     def replace(self, overrides: Mapping[str, float]) -> "InferenceParams":
         """These parameters with some fields overridden by name (``{"support": 0.2}``).
