@@ -2,7 +2,9 @@
 
 Embed :class:`AdmissibleSubtaskSelector` in any tree, or build the whole task with :func:`build_tree`.
 
-Modules: :mod:`bt_nodes.selector` (the selector and its blackboard records), :mod:`bt_nodes.subtask`
+Modules: :mod:`bt_nodes.selector` (the selector), with :mod:`bt_nodes.records` (its records of a run and
+their blackboard keys), :mod:`bt_nodes.constraints` (the live model it reads, compiled once per change),
+:mod:`bt_nodes.agenda` (which children may start) and :mod:`bt_nodes.feedback` (its messages); :mod:`bt_nodes.subtask`
 (subtask subtrees: :class:`Thread`, :func:`subtask_tree`; :func:`build_tree`, the skill interface),
 :mod:`bt_nodes.hands` (run-time arm allocation), :mod:`bt_nodes.shared` (actions several subtasks
 share), :mod:`bt_nodes.synchronise` (fixed relations between threads at run time), :mod:`bt_nodes.gate`

@@ -56,60 +56,34 @@ would silently change the order); a later read of the same run (a model that gre
 robot works) logs one warning per new name and keeps precedence through it (a -> x -> b still orders a
 before b).
 
-Blackboard: the records are written by the tick (never by ``__init__``) under ``namespace`` (default
-``/admissible/<name>``, every character but letters, digits and ``_`` replaced by ``_``; two selectors
-whose different names sanitise to one namespace are refused):
+The run's records (:attr:`~AdmissibleSubtaskSelector.done`, :attr:`~AdmissibleSubtaskSelector.history`,
+...) and their blackboard keys are in :mod:`bt_nodes.records`: they are written by the tick (never by
+``__init__``) under ``namespace`` (default :func:`default_namespace`, ``/admissible/<name>``).
 
-=========== ==================================================================
-key         value
-=========== ==================================================================
-done        list of child names, in the order they became done
-skipped     list of the done children whose postcondition held before they ran
-deferred    dict child name -> reason, the children waiting for the world to change
-deferrals   dict child name -> times deferred
-attempts    dict child name -> attempts spent (started, not deferred, not interrupted)
-failures    dict child name -> reason of its last failure
-retry_at    dict child name -> the ``clock`` time of its retry, for failed children
-running     list of the running children's names, in the order they started
-history     tuple of :class:`Attempt`, every attempt of the run in the order it ended
-=========== ==================================================================
-
-The same records are properties of the selector (:attr:`~AdmissibleSubtaskSelector.done`, ...).
-
-Cost: a choice costs O(1) plus the children held back and the postconditions read (the free children
-are kept sorted by preference, and each child keeps the count of its pending direct predecessors,
-updated along its successors when it is done). Whether the constraints changed is O(1) too: a
-callable's TaskStructure is compared by identity, then by value; a DiGraph is marked in its
-``__networkx_cache__``, which networkx empties on every edit of the graph (for a graph without one, its
-adjacency is read through the public ``succ``). A change costs one recompilation. A key-function
-``order`` is called for the free children at each choice.
+Cost: a choice costs O(1) plus the children held back and the postconditions read (the free children are
+kept sorted by preference: :mod:`bt_nodes.agenda`). Whether the constraints changed is O(1) too
+(:mod:`bt_nodes.constraints`); a change costs one recompilation. A key-function ``order`` is called for
+the free children at each choice. The feedback messages are composed by :mod:`bt_nodes.feedback`.
 """
 
 from __future__ import annotations
 
-import bisect
 import logging
-import re
 import time
 import typing
-import dataclasses
-from dataclasses import dataclass
 
-import networkx as nx
 import py_trees
 from py_trees.common import Status
 
-from ttm.structure import TaskStructure
+from bt_nodes.agenda import Agenda
+from bt_nodes.constraints import Compiled, ConstraintReader, Constraints, ConstraintSource, Order, reduced_precedence
+from bt_nodes.feedback import deadlock_message, done_message, plural, retrying_message, running_message
+from bt_nodes.records import BLACKBOARD_NAMESPACE, RECORD_KEYS, Attempt, Records, default_namespace
 
-Constraints = typing.Union[TaskStructure, nx.DiGraph]
-ConstraintSource = typing.Union[Constraints, typing.Callable[[], Constraints]]
-Order = typing.Union[typing.Sequence[str], typing.Callable[[str], typing.Any]]
-
-BLACKBOARD_NAMESPACE = "/admissible"
-"""Parent namespace of every selector's records (``/admissible/<name>/done``, ...)."""
-
-RECORD_KEYS = ("done", "skipped", "deferred", "deferrals", "attempts", "failures", "retry_at", "running", "history")
-"""The record keys each selector writes to its blackboard namespace."""
+__all__ = [
+    "AdmissibleSubtaskSelector", "AdmissibleSubtasks", "Attempt", "BLACKBOARD_NAMESPACE", "ConstraintSource",
+    "Constraints", "Order", "RECORD_KEYS", "WAIT_REASONS", "default_namespace",
+]
 
 WAIT_REASONS = ("not visible", "blocked")
 """Default prefixes of the failure reasons that mean "wait until the world changes"."""
@@ -119,147 +93,13 @@ _RUNNING, _SUCCESS = Status.RUNNING, Status.SUCCESS
 _NEVER = float("inf")  # the retry time of a failed child when ``retry_delay`` is None
 
 
-def default_namespace(name: str) -> str:
-    """The blackboard namespace of a selector called ``name``: ``/admissible/<name>``, sanitised."""
-    return f"{BLACKBOARD_NAMESPACE}/{re.sub(r'[^A-Za-z0-9_]', '_', name) or '_'}"
-
-
-@dataclass(frozen=True, slots=True)
-class Attempt:
-    """One attempt at a child, from the tick it started to the tick it ended.
-
-    Attributes:
-        child: the child's name.
-        start_tick, end_tick: the selector's ticks of this run (from 1).
-        status: ``success``, ``failure`` (an attempt spent), ``deferred`` (a wait: no attempt spent) or
-            ``interrupted`` (halted by a preemption: no attempt spent).
-        reason: the child's feedback message on failure or deferral, why it was interrupted otherwise.
-        start_time, end_time: the selector's ``clock`` at the start and at the end.
-    """
-
-    child: str
-    start_tick: int
-    end_tick: int
-    status: str
-    reason: str
-    start_time: float
-    end_time: float
-
-
-def _fast_init(fields: tuple[str, ...]) -> typing.Callable[..., None]:
-    """An ``__init__`` for a frozen slots dataclass that writes its slots directly.
-
-    The generated one calls ``object.__setattr__`` once per field (about 2 us for :class:`Attempt`,
-    here 0.6 us); the selector builds one record per attempt in its hot path. Freezing is unchanged:
-    assignment after construction still raises ``FrozenInstanceError``.
-    """
-    setters = [getattr(Attempt, f).__set__ for f in fields]
-    s0, s1, s2, s3, s4, s5, s6 = setters
-
-    def __init__(self, child, start_tick, end_tick, status, reason, start_time, end_time):  # noqa: N807
-        s0(self, child)
-        s1(self, start_tick)
-        s2(self, end_tick)
-        s3(self, status)
-        s4(self, reason)
-        s5(self, start_time)
-        s6(self, end_time)
-
-    return __init__
-
-
-Attempt.__init__ = _fast_init(tuple(f.name for f in dataclasses.fields(Attempt)))
-
-
-@dataclass(frozen=True)
-class _Compiled:
-    """Constraints restricted to the children.
-
-    Attributes:
-        names: the child names the constraints were compiled for, in child order.
-        before: per child, the children that must be done before it (transitively, also through nodes
-            that name no child); a child on a cycle lists itself, so it is never admissible.
-        succ: per child, the children it directly precedes (through nodes that name no child); a
-            child's count of pending direct predecessors is updated along these when it is done.
-        pred: per child, the children that directly precede it (a child on a cycle lists its whole cycle,
-            itself included, so its count never reaches zero).
-        rank: per child, its position in the most often demonstrated order (TaskStructure only).
-        alias: subtask id -> child name, so an ``order`` may name subtasks by id.
-        external: constraint nodes that name no child.
-    """
-
-    names: tuple[str, ...]
-    before: dict[str, frozenset[str]]
-    succ: dict[str, tuple[str, ...]]
-    pred: dict[str, tuple[str, ...]]
-    rank: dict[str, int]
-    alias: dict[str, str]
-    external: frozenset[str]
-
-
-def _compile(graph: nx.DiGraph, names: tuple[str, ...], rank: dict[str, int], alias: dict[str, str]) -> _Compiled:
-    present = set(names)
-    # ancestors per strongly connected component, in topological order: one pass over the condensation
-    dag = nx.condensation(graph)
-    members = nx.get_node_attributes(dag, "members")
-    cyclic = {c for c, m in members.items() if len(m) > 1} | {dag.graph["mapping"][n] for n in nx.nodes_with_selfloops(graph)}
-    above: dict[int, frozenset] = {}
-    for c in nx.topological_sort(dag):
-        up = set(members[c]) if c in cyclic else set()
-        for p in dag.pred[c]:
-            up |= above[p] | members[p]
-        above[c] = frozenset(up)
-    mapping = dag.graph["mapping"]
-    before = {n: above[mapping[n]] & present if n in mapping else frozenset() for n in names}
-    # direct predecessors among the children, walking back through nodes that name no child
-    pred: dict[str, tuple[str, ...]] = {}
-    for n in names:
-        if n not in graph:
-            pred[n] = ()
-            continue
-        if n in before[n]:  # on a cycle: it waits for itself, so it is never admissible
-            pred[n] = tuple(before[n])
-            continue
-        found, seen, stack = set(), set(), list(graph.pred[n])
-        while stack:
-            p = stack.pop()
-            if p in seen:
-                continue
-            seen.add(p)
-            if p in present:
-                found.add(p)
-            else:
-                stack.extend(graph.pred[p])
-        pred[n] = tuple(found)
-    succ: dict[str, list[str]] = {n: [] for n in names}
-    for n, ps in pred.items():
-        for p in ps:
-            succ[p].append(n)
-    return _Compiled(names, before, {n: tuple(v) for n, v in succ.items()}, pred, rank, alias, frozenset(set(graph.nodes) - present))
-
-
-def _structure_graph(structure: TaskStructure, names: tuple[str, ...]) -> tuple[nx.DiGraph, dict[str, int], dict[str, str]]:
-    """The precedence of ``structure`` over child names (unmatched subtasks keep their id)."""
-    present = set(names)
-    alias = {s.id: s.name if s.name in present else s.id for s in structure.subtasks}
-    graph = nx.DiGraph()
-    graph.add_nodes_from(alias.values())
-    graph.add_edges_from((alias[a], alias[b]) for a, b in structure.precedence)
-    rank = {alias[s.id]: i for i, s in enumerate(structure.subtasks) if alias[s.id] in present}
-    return graph, rank, alias
-
-
-def _plural(n: int, word: str) -> str:
-    return f"{n} {word}" if n == 1 else f"{n} {word}s"
-
-
 def _positive(name: str, what: str, value: typing.Any, least: int = 1) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < least:
         raise ValueError(f"{name}: {what} must be an integer >= {least}, got {value!r}")
     return value
 
 
-class AdmissibleSubtaskSelector(py_trees.composites.Composite):
+class AdmissibleSubtaskSelector(Records, Agenda, py_trees.composites.Composite):
     """Runs every child, each as soon as its predecessors are done, falling back to another on failure.
 
     A :class:`py_trees.composites.Composite`, not a Selector or a Sequence: it succeeds when all children
@@ -339,19 +179,15 @@ class AdmissibleSubtaskSelector(py_trees.composites.Composite):
         if max_concurrent > 1:  # a child that needs more arms than the robot has could never start
             greedy = [f"{n} ({k})" for n, k in self.arms_needed.items() if k > arms]
             if greedy:
-                raise ValueError(f"{name}: children need more than the robot's {_plural(arms, 'arm')}: {', '.join(greedy)}")
+                raise ValueError(f"{name}: children need more than the robot's {plural(arms, 'arm')}: {', '.join(greedy)}")
         self.namespace = namespace or default_namespace(name)
-        self._claim_namespace()
-        self._blackboard = self.attach_blackboard_client(name=name, namespace=self.namespace)
-        for key in RECORD_KEYS:
-            self._blackboard.register_key(key, access=py_trees.common.Access.WRITE)
-        self._mark = f"bt_nodes.selector:{id(self)}"  # our entry in a DiGraph's __networkx_cache__
-        self._source: typing.Any = None
-        self._compiled: _Compiled | None = None
+        self._attach_records()
+        self._reader = ConstraintReader(name, mark=f"bt_nodes.selector:{id(self)}")  # mark: our entry in a DiGraph's cache
+        self._compiled: Compiled | None = None
         self._names: tuple[str, ...] | None = None
-        self._precedence: tuple[_Compiled | None, list[tuple[str, str]]] = (None, [])
+        self._precedence: tuple[Compiled | None, list[tuple[str, str]]] = (None, [])
         self._over = True  # no run yet: the first tick starts one
-        self._reset_records()
+        self._new_run()
         if not callable(constraints):
             compiled = self._read()
             if compiled.external:
@@ -359,67 +195,6 @@ class AdmissibleSubtaskSelector(py_trees.composites.Composite):
                     f"{name}: the constraints name {', '.join(sorted(map(str, compiled.external)))}, which "
                     f"match no child (children: {', '.join(compiled.names) or 'none'})"
                 )
-
-    def _claim_namespace(self) -> None:
-        """Refuse a namespace that a selector of another name writes already (names that sanitise alike)."""
-        done_key = f"{self.namespace}/done"
-        meta = py_trees.blackboard.Blackboard.metadata.get(done_key)
-        for writer in meta.write if meta else ():
-            other = py_trees.blackboard.Blackboard.clients.get(writer)
-            if other is not None and other != self.name:
-                raise ValueError(
-                    f"selectors {other!r} and {self.name!r} would share the blackboard namespace {self.namespace}; "
-                    "give one of them another name or namespace="
-                )
-
-    # ------------------------------------------------------------------------------------------
-    # Records
-    # ------------------------------------------------------------------------------------------
-
-    @property
-    def done(self) -> tuple[str, ...]:
-        """Names of the children done in this run, in the order they became done."""
-        return tuple(self._done)
-
-    @property
-    def skipped(self) -> tuple[str, ...]:
-        """The done children whose postcondition held before they ran (done by someone else)."""
-        return tuple(n for n in self._done if n in self._skipped)
-
-    @property
-    def deferred(self) -> dict[str, str]:
-        """Children waiting for the world to change, and why."""
-        return {n: self._reasons[n] for n, t in self._held.items() if t is None}
-
-    @property
-    def deferrals(self) -> dict[str, int]:
-        """Times each child was deferred in this run."""
-        return dict(self._deferrals)
-
-    @property
-    def attempts(self) -> dict[str, int]:
-        """Attempts spent per child in this run (deferred and interrupted ones are not spent)."""
-        return dict(self._attempts)
-
-    @property
-    def failures(self) -> dict[str, str]:
-        """The reason of each child's last failure in this run."""
-        return dict(self._failures)
-
-    @property
-    def retry_at(self) -> dict[str, float]:
-        """Failed children and the ``clock`` time of their retry (sooner if the world changes)."""
-        return {n: t for n, t in self._held.items() if t is not None}
-
-    @property
-    def running(self) -> tuple[str, ...]:
-        """The names of the running children (at most ``max_concurrent``), in the order they started."""
-        return tuple(c.name for c in self._active)
-
-    @property
-    def history(self) -> tuple[Attempt, ...]:
-        """Every attempt of this run that ended, in the order they ended."""
-        return tuple(self._history)
 
     def exhausted(self) -> tuple[str, ...]:
         """Children that are not done and have spent all their attempts."""
@@ -429,53 +204,13 @@ class AdmissibleSubtaskSelector(py_trees.composites.Composite):
         """The precedence between children as last read, as the transitive reduction (for displays)."""
         compiled = self._compiled or self._read()
         if self._precedence[0] is not compiled:
-            closure = nx.DiGraph()
-            closure.add_nodes_from(compiled.names)
-            closure.add_edges_from((a, b) for b, before in compiled.before.items() for a in before if a != b)
-            if nx.is_directed_acyclic_graph(closure):
-                closure = nx.transitive_reduction(closure)
-            self._precedence = (compiled, sorted(closure.edges))
+            self._precedence = (compiled, reduced_precedence(compiled))
         return list(self._precedence[1])
 
     def admissible(self) -> list[str]:
         """The admissible children now, in order of preference (this reads the constraints)."""
         self._read()
         return [n for n in self._preferred() if self._may_start(n, 0.0, timed=False)]
-
-    def _reset_records(self) -> None:
-        self._done: list[str] = []
-        self._done_set: set[str] = set()
-        self._skipped: set[str] = set()
-        self._held: dict[str, float | None] = {}  # held-back children: retry time, None for a wait
-        self._reasons: dict[str, str] = {}
-        self._deferrals: dict[str, int] = {}
-        self._attempts: dict[str, int] = {}
-        self._failures: dict[str, str] = {}
-        self._active: list[py_trees.behaviour.Behaviour] = []
-        self._started: dict[str, tuple[int, float]] = {}
-        self._failed_at: dict[str, int] = {}  # child -> the tick of its last failure or deferral
-        self._history: list[Attempt] = []
-        self._postconditions: dict[str, bool] = {}
-        self._tick = 0
-        self._irregular = False  # a child done out of order (a postcondition): count direct predecessors no more
-        self._first_read = True
-        self._warned: set[str] = set()
-        self._waits_changed = True  # skipped, deferred, deferrals, failures, retry_at: published when changed
-        self._rebuild()
-
-    def _publish(self) -> None:
-        bb = self._blackboard  # attribute writes: py_trees' access checks without set()'s key parsing
-        bb.done = list(self._done)
-        bb.attempts = dict(self._attempts)
-        bb.running = [c.name for c in self._active]
-        bb.history = tuple(self._history)
-        if self._waits_changed:
-            self._waits_changed = False
-            bb.skipped = list(self.skipped)
-            bb.deferred = self.deferred
-            bb.deferrals = dict(self._deferrals)
-            bb.failures = dict(self._failures)
-            bb.retry_at = self.retry_at
 
     # ------------------------------------------------------------------------------------------
     # Children: any change of the child list is noticed at the next choice
@@ -502,7 +237,7 @@ class AdmissibleSubtaskSelector(py_trees.composites.Composite):
         super().remove_all_children()
 
     # ------------------------------------------------------------------------------------------
-    # Constraints, counts and choice
+    # Constraints and choice
     # ------------------------------------------------------------------------------------------
 
     def _child_names(self) -> tuple[str, ...]:
@@ -515,47 +250,24 @@ class AdmissibleSubtaskSelector(py_trees.composites.Composite):
             self._by_name = {c.name: c for c in self.children}
         return self._names
 
-    def _read(self) -> _Compiled:
+    def _read(self) -> Compiled:
         """Read the constraints (calling a callable) and compile them, reusing the last compilation."""
-        source = self.constraints() if callable(self.constraints) else self.constraints
         names = self._names
         if names is None or len(names) != len(self.children):
             names = self._child_names()
-        compiled = self._compiled
-        if compiled is not None and compiled.names is names:  # the same children: are these the same constraints?
-            if isinstance(source, TaskStructure):
-                if source is self._source or source == self._source:
-                    return compiled
-            elif source is self._source:
-                cache = getattr(source, "__networkx_cache__", None)
-                if isinstance(cache, dict):  # networkx clears it on every edit of the graph: an O(1) test
-                    if self._mark in cache:
-                        return compiled
-                elif self._fingerprint == (tuple(source.succ), tuple(map(tuple, source.succ.values()))):
-                    return compiled
-        if isinstance(source, TaskStructure):
-            graph, rank, alias = _structure_graph(source, names)
-        elif isinstance(source, nx.DiGraph):
-            graph, rank, alias = source, {}, {}
-        else:
-            raise TypeError(
-                f"{self.name}: constraints must be a TaskStructure or a networkx DiGraph "
-                f"(or a callable returning one), got {type(source).__name__}"
-            )
-        compiled = _compile(graph, names, rank, alias)
-        if callable(self.constraints) and compiled.external:
-            self._unmatched(compiled)
-        self._source, self._compiled = source, compiled
-        if isinstance(source, nx.DiGraph):
-            cache = getattr(source, "__networkx_cache__", None)
-            if isinstance(cache, dict):
-                cache[self._mark] = True
-            else:
-                self._fingerprint = (tuple(source.succ), tuple(map(tuple, source.succ.values())))
-        self._rebuild()
+        compiled = self._reader.read(self.constraints, names)
+        if compiled is not self._compiled:
+            if callable(self.constraints) and compiled.external:
+                self._unmatched(compiled)
+            self._compiled = compiled
+            self._rebuild()
         return compiled
 
-    def _unmatched(self, compiled: _Compiled) -> None:
+    def _new_run(self) -> None:
+        self._reset_records()
+        self._reset_agenda()
+
+    def _unmatched(self, compiled: Compiled) -> None:
         """A callable named subtasks that are no child: an error on a run's first read, a warning later."""
         external = sorted(map(str, compiled.external))
         message = (
@@ -568,94 +280,6 @@ class AdmissibleSubtaskSelector(py_trees.composites.Composite):
         if new:
             self._warned.update(new)
             _log.warning("%s; precedence through them still holds", message)
-
-    def _sort_key(self) -> typing.Callable[[str], typing.Any]:
-        compiled = self._compiled
-        last = len(compiled.names)
-        base = lambda n: (compiled.rank.get(n, last), n)  # noqa: E731
-        if self.order is None:
-            return base
-        if callable(self.order):
-            order = self.order
-            return lambda n: (order(n), base(n))
-        position: dict[str, int] = {}
-        for i, n in enumerate(self.order):
-            position.setdefault(compiled.alias.get(n, n), i)
-        return lambda n: (position.get(n, len(position)), base(n))
-
-    def _rebuild(self) -> None:
-        """Counts of pending direct predecessors and the sorted free children, from the records (after a compilation)."""
-        compiled = self._compiled
-        self._waiting: dict[str, int] = {}
-        self._free: list[int] = []  # ranks of the pending, not running children whose direct predecessors are done, sorted
-        if compiled is None:
-            return
-        # a child's rank: its place in the preference (or in the child list, with a key function called per choice)
-        ranked = list(compiled.names) if callable(self.order) else sorted(compiled.names, key=self._sort_key())
-        self._rank = {n: i for i, n in enumerate(ranked)}
-        self._ranked = ranked
-        done = self._done_set
-        if any(not compiled.before[d] <= done for d in done if d in compiled.before):
-            self._irregular = True  # new constraints put a done child after a pending one
-        for n in compiled.names:
-            self._waiting[n] = sum(1 for a in compiled.pred[n] if a not in done)
-            if n not in done and not self._waiting[n] and n not in self._started:
-                self._free.append(self._rank[n])
-        self._free.sort()
-
-    def _preferred(self) -> typing.Iterable[str]:
-        """The free children by preference (a key function is called at each choice)."""
-        ranked = self._ranked
-        if not callable(self.order):
-            return (ranked[i] for i in self._free)
-        return sorted((ranked[i] for i in self._free), key=self._sort_key())
-
-    def _unfree(self, n: str) -> None:
-        i = bisect.bisect_left(self._free, self._rank[n])
-        if i < len(self._free) and self._free[i] == self._rank[n]:
-            del self._free[i]
-
-    def _refree(self, n: str) -> None:
-        """A child that stopped running without being done is free again (if its predecessors still are done)."""
-        if self._waiting.get(n, 1) == 0 and n not in self._done_set:
-            bisect.insort(self._free, self._rank[n])
-
-    def _mark_done(self, n: str, skipped: bool = False) -> None:
-        self._done.append(n)
-        self._done_set.add(n)
-        if skipped:  # done before its predecessors, maybe: admissibility then checks them all
-            self._skipped.add(n)
-            self._waits_changed = True
-            self._irregular = True
-            self._unfree(n)  # (a running child is not on the free list)
-        waiting, done, free, rank = self._waiting, self._done_set, self._free, self._rank
-        for s in self._compiled.succ[n]:
-            waiting[s] -= 1
-            if not waiting[s] and s not in done:
-                bisect.insort(free, rank[s])
-        if self._held:
-            self._world_changed()
-
-    def _mark_pending(self, n: str) -> None:
-        self._done.remove(n)
-        self._done_set.discard(n)
-        self._skipped.discard(n)
-        self._waits_changed = True
-        self._irregular = True
-        waiting = self._waiting
-        for s in self._compiled.succ[n]:
-            if not waiting[s] and s not in self._done_set:
-                self._unfree(s)
-            waiting[s] += 1
-        if not waiting[n]:
-            bisect.insort(self._free, self._rank[n])
-        self._world_changed()
-
-    def _world_changed(self) -> None:
-        """A child became done, or pending again: what waited or failed may work now."""
-        if self._held:
-            self._held.clear()
-            self._waits_changed = True
 
     def _check_postconditions(self) -> bool:
         """Read every postcondition; True when one changed what is done."""
@@ -697,10 +321,8 @@ class AdmissibleSubtaskSelector(py_trees.composites.Composite):
         """The next child to start in this tick, if one may start and fits the free arms."""
         if len(self._active) >= self.max_concurrent:
             return None
-        compiled, names, source = self._compiled, self._names, self._source
-        if callable(self.constraints) or compiled is None or compiled.names is not names or len(names) != len(self.children) \
-                or self.constraints is not source \
-                or not isinstance(source, TaskStructure) and self._mark not in getattr(source, "__networkx_cache__", ()):
+        names = self._names
+        if names is None or len(names) != len(self.children) or not self._reader.current(self.constraints, names):
             self._read()  # (static constraints that did not change, for the same children, need no reading)
         if self.done_when:
             self._check_postconditions()
@@ -746,7 +368,7 @@ class AdmissibleSubtaskSelector(py_trees.composites.Composite):
                     if child.status != Status.INVALID:
                         child.stop(Status.INVALID)
                 if self._tick:  # records of an earlier run (fresh ones, from __init__, are kept)
-                    self._reset_records()
+                    self._new_run()
                 self._over = False
             self.current_child = None
             self.initialise()
@@ -784,7 +406,7 @@ class AdmissibleSubtaskSelector(py_trees.composites.Composite):
         if self._active:
             self.current_child = self._active[0]
             if changed:
-                self.feedback_message = self._running_message()
+                self.feedback_message = running_message((c.name for c in self._active), self._held, self._reasons)
         else:
             self._finish(now)
         if changed or self.status != Status.RUNNING:
@@ -833,52 +455,17 @@ class AdmissibleSubtaskSelector(py_trees.composites.Composite):
         compiled = self._compiled
         if len(self._done_set) == len(compiled.names) and all(n in self._done_set for n in compiled.names):
             self.current_child = None
-            self.feedback_message = f"all {_plural(len(self._done), 'subtask')} done: {', '.join(self._done)}"
+            self.feedback_message = done_message(self._done)
             self.stop(Status.SUCCESS)
             return
         later = [n for n in self._preferred() if self._attempts.get(n, 0) < self.retries
                  and self._held.get(n, 0.0) != _NEVER and (not self._irregular or compiled.before[n] <= self._done_set)]
         if later:  # children tried in this tick, or failed, that run again in a later tick
             self.current_child = None
-            self.feedback_message = "retrying " + ", ".join(self._retry(n, now) for n in later)
+            self.feedback_message = retrying_message(later, self._held, self._reasons, now)
             return
-        self.feedback_message = self._deadlock_message()
+        self.feedback_message = deadlock_message(compiled, self._done_set, self._attempts, self._deferrals, self._reasons, self._sort_key())
         self.stop(Status.FAILURE)
-
-    def _retry(self, n: str, now: float) -> str:
-        retry = self._held.get(n)
-        when = f"at {retry:g}" if retry is not None and retry > now else "next tick"
-        return f"{n} {when} ({self._reasons[n]})" if n in self._reasons else f"{n} {when}"
-
-    def _running_message(self) -> str:
-        parts = [f"{' and '.join(c.name for c in self._active)} running"]
-        deferred = [f"{n} ({self._reasons[n]})" for n, t in self._held.items() if t is None]
-        failed = [f"{n} ({self._reasons[n]})" for n, t in self._held.items() if t is not None]
-        if deferred:
-            parts.append("deferred: " + ", ".join(deferred))
-        if failed:
-            parts.append("failed: " + ", ".join(failed))
-        return "; ".join(parts)
-
-    def _deadlock_message(self) -> str:
-        compiled, key = self._compiled, self._sort_key()
-        pending_set = {n for n in compiled.names if n not in self._done_set}
-        pending = sorted(pending_set, key=lambda n: (len(compiled.before[n] & pending_set), key(n)))
-        parts = []
-        waiting = {n for n in pending if (compiled.before[n] & pending_set)}
-        for n in pending:  # a pending child with no pending predecessor has failed for good
-            if n not in waiting:
-                k, d = self._attempts.get(n, 0), self._deferrals.get(n, 0)
-                after = f" after {_plural(d, 'deferral')}" if d else ""
-                parts.append(f"{n} failed {_plural(k, 'time')} ({self._reasons.get(n, 'no reason')}){after}")
-        for n in pending:
-            if n not in waiting:
-                continue
-            waits = (compiled.before[n] & pending_set) - {n}
-            nearest = [a for a in waits if not any(a in compiled.before[b] for b in waits if b != a)] or list(waits)
-            cycle = " (a cycle in the constraints)" if n in compiled.before[n] else ""
-            parts.append(f"{n} waits for {', '.join(sorted(nearest, key=key)) or 'itself'}{cycle}")
-        return "deadlock: " + "; ".join(parts)
 
     def stop(self, new_status: Status = Status.INVALID) -> None:
         """Stop; on INVALID (preempted) halt the running children, recorded as interrupted.
@@ -901,3 +488,4 @@ class AdmissibleSubtaskSelector(py_trees.composites.Composite):
 
 AdmissibleSubtasks = AdmissibleSubtaskSelector
 """The clearer name of the same composite: every subtask, each as soon as it is admissible."""
+

@@ -379,11 +379,11 @@ def test_bad_numbers_and_names_are_errors_at_construction():
 
 
 def test_unchanged_constraints_are_compiled_once_and_a_change_once_more(monkeypatch):
-    import bt_nodes.selector as selector_module
+    import bt_nodes.constraints as constraints_module
 
     calls = []
-    real = selector_module._compile
-    monkeypatch.setattr(selector_module, "_compile", lambda *a: calls.append(1) or real(*a))
+    real = constraints_module._compile
+    monkeypatch.setattr(constraints_module, "_compile", lambda *a: calls.append(1) or real(*a))
     g = nx.DiGraph([(f"c{i}", f"c{i + 1}") for i in range(29)])
     log = []
     sel = AdmissibleSubtaskSelector("task", g, [Leaf(f"c{i}", log) for i in range(30)])
