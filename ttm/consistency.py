@@ -53,9 +53,12 @@ def _tables() -> tuple[tuple[tuple[int, ...], ...], tuple[int, ...]]:
 
 def compose(a: int, b: int) -> int:
     """Every relation x-z possible when x-y is in set ``a`` and y-z in set ``b``."""
+    return _compose(_tables()[0], a, b)
+
+
+def _compose(by_first: tuple[tuple[int, ...], ...], a: int, b: int) -> int:
     if a == ALL or b == ALL:
         return ALL if a and b else 0
-    by_first, _ = _tables()
     out = 0
     while a:
         low = a & -a
@@ -86,16 +89,17 @@ def path_consistent(
     Returns:
         A new network holding both directions of every constrained pair; the input is not changed.
     """
+    by_first, inv = _tables()
     nodes = list(nodes)
     c: dict[tuple[Hashable, Hashable], int] = {}
     for (u, v), m in network.items():
         c[u, v] = c.get((u, v), ALL) & m
-        c[v, u] = c.get((v, u), ALL) & inverse(m)
+        c[v, u] = c.get((v, u), ALL) & inv[m]
     for (u, v) in list(c):
-        both = c[u, v] & inverse(c[v, u])
+        both = c[u, v] & inv[c[v, u]]
         if not both:
             return None
-        c[u, v], c[v, u] = both, inverse(both)
+        c[u, v], c[v, u] = both, inv[both]
     queue = list(changed) if changed is not None else [pair for pair in c if c[pair] != ALL]
     while queue:
         i, j = queue.pop()
@@ -103,13 +107,17 @@ def path_consistent(
         for k in nodes:
             if k == i or k == j:
                 continue
-            if not (_tighten(c, (i, k), compose(cij, c.get((j, k), ALL)), queue)
-                    and _tighten(c, (k, j), compose(c.get((k, i), ALL), cij), queue)):
+            # a universal pair composes to the universal relation, which tightens nothing: skipped
+            cjk = c.get((j, k), ALL)
+            if cjk != ALL and not _tighten(c, (i, k), _compose(by_first, cij, cjk), queue, inv):
+                return None
+            cki = c.get((k, i), ALL)  # (after the first tightening, which may have changed it)
+            if cki != ALL and not _tighten(c, (k, j), _compose(by_first, cki, cij), queue, inv):
                 return None
     return c
 
 
-def _tighten(c: dict, pair: tuple, allowed: int, queue: list) -> bool:
+def _tighten(c: dict, pair: tuple, allowed: int, queue: list, inv: tuple[int, ...]) -> bool:
     """Intersect ``c[pair]`` with ``allowed`` (and its inverse); False when nothing is left."""
     old = c.get(pair, ALL)
     new = old & allowed
@@ -117,6 +125,6 @@ def _tighten(c: dict, pair: tuple, allowed: int, queue: list) -> bool:
         if not new:
             return False
         c[pair] = new
-        c[pair[1], pair[0]] = inverse(new)
+        c[pair[1], pair[0]] = inv[new]
         queue.append(pair)
     return True

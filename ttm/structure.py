@@ -25,9 +25,14 @@ class FixedRelation:
     relation: Relation
     target: str
 
+    @classmethod
+    def stated_basic(cls, source: str, relation: Relation, target: str) -> "FixedRelation":
+        """``source relation target`` stated with a basic relation, made once (inference makes many)."""
+        return cls(source, relation, target) if relation.is_basic else cls(target, relation.inverse, source)
+
     def basic(self) -> "FixedRelation":
         """The same relation stated with a basic relation: ``b after a`` becomes ``a before b``."""
-        return self if self.relation.is_basic else FixedRelation(self.target, self.relation.inverse, self.source)
+        return self if self.relation.is_basic else FixedRelation.stated_basic(self.source, self.relation, self.target)
 
     def to_dict(self) -> dict[str, str]:
         return {"from": self.source, "relation": self.relation.value, "to": self.target}

@@ -69,10 +69,10 @@ class Precedences:
 
     def removed_pairs(self) -> tuple[tuple[str, str], ...]:
         """The action pairs whose precedence was removed, each once (``a`` sorts before ``b``)."""
-        names, pairs = self.actions, []
-        for i, row in enumerate(self.removed):
-            pairs += [(names[i], names[j]) for j in (np.flatnonzero(row[i + 1:]) + i + 1).tolist()]
-        return tuple(pairs)
+        names = np.empty(len(self.actions), dtype=object)
+        names[:] = self.actions
+        rows, cols = np.nonzero(np.triu(self.removed, 1))  # row by row: in the order of the names
+        return tuple(zip(names[rows].tolist(), names[cols].tolist()))
 
 
 @dataclass(frozen=True)

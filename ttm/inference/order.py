@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import heapq
 from collections import Counter
 
 import networkx as nx
@@ -69,17 +70,35 @@ def demonstrated_order(parts) -> tuple[list[tuple[int, int]], tuple[int, ...]]:
     Returns:
         ``(component, subtask)`` for every subtask in that numbering, and the order as indices into it.
     """
-    nodes, key, g = [], {}, nx.DiGraph()
+    nodes = []
     for c, (*_, rank) in enumerate(parts):
         nodes += [(rank[k], (c, k)) for k in range(len(rank))]
     nodes.sort(key=lambda e: e[0])  # stable: the split parts of a component stay in their order
     number = {ck: x for x, (_, ck) in enumerate(nodes)}
-    g.add_nodes_from(range(len(nodes)))
+    key: list = [None] * len(nodes)
+    succ: list[list[int]] = [[] for _ in nodes]
+    waiting = [0] * len(nodes)
     for c, (pre, members, before, score, _) in enumerate(parts):
         for k, m in enumerate(members):
             key[number[c, k]] = (-score[k], min(pre.actions[i] for i in m))
-        g.add_edges_from((number[c, a], number[c, b]) for a, b in zip(*np.nonzero(before)))
-    return [ck for _, ck in nodes], tuple(nx.lexicographical_topological_sort(g, key=lambda x: key[x]))
+        for a, b in zip(*np.nonzero(before)):
+            succ[number[c, a]].append(number[c, b])
+            waiting[number[c, b]] += 1
+    # networkx's lexicographical_topological_sort by (key, number), without building a graph: the least
+    # (key, number) of the subtasks whose predecessors are all placed comes next
+    ready = [(key[x], x) for x in range(len(nodes)) if not waiting[x]]
+    heapq.heapify(ready)
+    sequence = []
+    while ready:
+        x = heapq.heappop(ready)[1]
+        sequence.append(x)
+        for y in succ[x]:
+            waiting[y] -= 1
+            if not waiting[y]:
+                heapq.heappush(ready, (key[y], y))
+    if len(sequence) < len(nodes):
+        raise nx.NetworkXUnfeasible("Graph contains a cycle or graph changed during iteration")
+    return [ck for _, ck in nodes], tuple(sequence)
 
 
 def _paths(a: np.ndarray, b: np.ndarray) -> np.ndarray:

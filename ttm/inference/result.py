@@ -56,8 +56,9 @@ def _relations_by_component(part: ComponentTrace) -> dict[int, list[tuple[Pair, 
 
 def _subtask(part: ComponentTrace, k: int, sid: str, name: str, relations: dict[int, list]) -> Subtask:
     pre, m = part.precedences, part.subtasks.members[k]
+    names = pre.actions
     rels = sorted(
-        (FixedRelation(pre.actions[i], r, pre.actions[j]).basic()
+        (FixedRelation.stated_basic(names[i], r, names[j])
          for (i, j), r in relations.get(part.fixed.network.component[min(m)], ()) if i in m and j in m),
         key=lambda f: (f.source, f.target),
     )
