@@ -83,24 +83,29 @@ def path_consistent(
         nodes: the nodes to reason over.
         network: ``(u, v) -> mask`` of the relations allowed from u to v; both directions may be given
             (they are intersected), missing pairs are universal.
-        changed: when ``network`` was path consistent but for these pairs, propagate from them only
-            (incremental use); by default every constrained pair is propagated.
+        changed: when ``network`` is one this function returned (path consistent, both directions of
+            every pair) but for these pairs, only they are intersected and propagated from (incremental
+            use); by default every pair is intersected and every constrained pair propagated.
 
     Returns:
         A new network holding both directions of every constrained pair; the input is not changed.
     """
     by_first, inv = _tables()
     nodes = list(nodes)
-    c: dict[tuple[Hashable, Hashable], int] = {}
-    for (u, v), m in network.items():
-        c[u, v] = c.get((u, v), ALL) & m
-        c[v, u] = c.get((v, u), ALL) & inv[m]
-    for (u, v) in list(c):
-        both = c[u, v] & inv[c[v, u]]
+    if changed is not None:  # every other pair holds both directions already, intersected
+        c, pairs = dict(network), list(changed)
+    else:
+        c = {}
+        for (u, v), m in network.items():
+            c[u, v] = c.get((u, v), ALL) & m
+            c[v, u] = c.get((v, u), ALL) & inv[m]
+        pairs = list(c)
+    for (u, v) in pairs:
+        both = c.get((u, v), ALL) & inv[c.get((v, u), ALL)]
         if not both:
             return None
         c[u, v], c[v, u] = both, inv[both]
-    queue = list(changed) if changed is not None else [pair for pair in c if c[pair] != ALL]
+    queue = list(pairs) if changed is not None else [pair for pair in c if c[pair] != ALL]
     while queue:
         i, j = queue.pop()
         cij = c[i, j]
