@@ -3,7 +3,8 @@
 The gripper closes two 12 mm pads, 8 cm tall, by friction; the palm sits 6 cm above the grip site and
 the pad tips 2 cm below it. So a grasp puts the pads as low on the object as the palm allows (the palm
 just above the top of a tall object), and never with the pad tips closer than :data:`TIP_CLEARANCE` to the
-support (thin objects).
+support: the highest of the object's bottom and whatever lies under the pads (the table, the object it
+stands on, a neighbour). Pads pressed onto a support stick to it by friction and do not close.
 
 Envelope: upright boxes and cylinders from :data:`MIN_HEIGHT` to 25 cm tall, no wider across the grip than
 the opening allows (:data:`MAX_GRIP_WIDTH`), up to :data:`MAX_PAYLOAD`. :func:`envelope` names what is
@@ -24,10 +25,9 @@ from robot_sim.control import top_down
 #: Finger-pad tips reach this far (m) below the grip site; the palm's underside is this far above it.
 PAD_TIP_BELOW_SITE = 0.02
 PALM_ABOVE_SITE = 0.06
-#: Clearance (m) between the pad tips and the object's support when grasping: below zero, the tips are
-#: aimed a little into the support, so that they slide on it and grip a thin object over its whole height
-#: whatever the arm's few millimetres of tracking error.
-TIP_CLEARANCE = -0.003
+#: Clearance (m) between the pad tips and the support under them when grasping: tips pressed onto the
+#: table or the object below stick there by friction and the fingers stall half closed (``slipped``).
+TIP_CLEARANCE = 0.003
 #: Clearance (m) between the palm and the top of the object.
 PALM_CLEARANCE = 0.005
 #: The palm's extent (m) along the closing direction and across it (assets/robot.xml), with 1 cm to spare.
@@ -113,24 +113,41 @@ def envelope(size: np.ndarray, mass: float) -> str:
     return ""
 
 
-def grasp_height(centre_z: float, height: float) -> float:
+def grasp_height(centre_z: float, height: float, support_z: float = -math.inf) -> float:
     """Grip-site height of a grasp of an object ``height`` tall centred at ``centre_z``: as low as the pad
-    tips (above the support) and the palm (above the top) allow, so that the pads cover most of it."""
-    bottom, top = centre_z - height / 2, centre_z + height / 2
+    tips (above the object's bottom and the ``support_z`` under the pads) and the palm (above the top)
+    allow, so that the pads cover most of it."""
+    bottom, top = max(centre_z - height / 2, support_z), centre_z + height / 2
     return max(bottom + PAD_TIP_BELOW_SITE + TIP_CLEARANCE, top - PALM_ABOVE_SITE + PALM_CLEARANCE)
 
 
+#: The finger pads' thickness along the closing direction and their width across it (m, assets/robot.xml),
+#: with a few millimetres to spare.
+PAD_THICKNESS, PAD_WIDTH = 0.016, 0.036
+
+
+def pad_rectangles(position: np.ndarray, grip_yaw: float, opening: float) -> list[tuple[tuple[float, float], tuple[float, float], float]]:
+    """The footprints of the two open finger pads, ``opening`` apart around ``position``, closing along
+    ``grip_yaw`` (:func:`robot_sim.control.top_down`: along the yawed y axis): ``((x, y), (sx, sy), yaw)``
+    each, as :func:`palm_rectangle`."""
+    d = opening / 2 + PAD_THICKNESS / 2
+    c, s = math.cos(grip_yaw), math.sin(grip_yaw)
+    return [((float(position[0] - k * d * s), float(position[1] + k * d * c)), (PAD_WIDTH, PAD_THICKNESS), grip_yaw)
+            for k in (-1, 1)]
+
+
 def plan(position: np.ndarray, size: np.ndarray, yaw: float, clear_z: float = -math.inf, direction: int = 0,
-         shape: str = "box") -> GraspPlan | None:
+         shape: str = "box", support_z: float = -math.inf) -> GraspPlan | None:
     """The top-down grasp of an object (centre ``position``, full extents ``size``, ``yaw``, ``shape``),
-    lifting its bottom above ``clear_z``, closing along the ``direction``-th of :func:`grip_directions`;
-    None when there is no such direction (too wide)."""
+    lifting its bottom above ``clear_z``, closing along the ``direction``-th of :func:`grip_directions`,
+    the pad tips clear of ``support_z`` (the highest top under the pads); None when there is no such
+    direction (too wide)."""
     directions = grip_directions(size, yaw, shape)
     if direction >= len(directions):
         return None
     grip_yaw, width = directions[direction]
     height = float(size[2])
-    z = grasp_height(float(position[2]), height)
+    z = grasp_height(float(position[2]), height, support_z)
     bottom, top = position[2] - height / 2, position[2] + height / 2
     depth = z - bottom
     grasp = np.array([position[0], position[1], z])

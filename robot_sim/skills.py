@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import enum
 import math
+import typing
 from dataclasses import dataclass
 
 import numpy as np
@@ -60,7 +61,9 @@ MIN_SUPPORT, PILE_LEVEL = 0.6, 0.01
 #: the rim and the pile under it allow is not used.
 MAX_EXTRA_FALL = 0.03
 #: How many places in the box a drop tries (best first, this far apart, m) before it fails ``unreachable``.
-DROP_CANDIDATES, SPOT_SPREAD = 8, 0.04
+DROP_CANDIDATES, SPOT_SPREAD = 24, 0.04
+#: A carry that stalls short of its place aims again at another place this many times before it fails.
+REAIMS = 2
 #: Within this distance (m) of the end of a move the arm counts as arrived, horizontally and vertically;
 #: a grasp ends within :data:`GRASP_Z_TOLERANCE` in height (the pads of a thin object's grasp are a few
 #: millimetres above the table); a via-point counts as passed within :data:`VIA_TOLERANCE`.
@@ -259,16 +262,21 @@ def plan_lift(robot: Robot, obs: Observation) -> grasping.GraspPlan:
     """The grasp of a seen object, lifting it off its support (a carry that follows rises above what lies
     on its way).
 
-    Of the directions the fingers may close along, the one whose palm stays clear of the neighbours' tops
-    and of the box walls (or, when none does, the one with the lowest of them under the palm) is taken,
-    the object's y side first."""
+    The pad tips stay clear of the highest top under the open pads (the table, the object below, a
+    neighbour: :func:`robot_sim.grasp.grasp_height`). Of the directions the fingers may close along, the
+    one whose palm stays clear of the neighbours' tops and of the box walls, and whose pads grip the most of
+    the object's height (or, when none does, the one with the least of both in the way) is taken, the
+    object's y side first."""
     options = []
-    for k in range(len(grasping.grip_directions(obs.size, obs.yaw, obs.shape))):
-        plan = grasping.plan(obs.position, obs.size, obs.yaw, direction=k, shape=obs.shape)
+    for k, (grip_yaw, width) in enumerate(grasping.grip_directions(obs.size, obs.yaw, obs.shape)):
+        pads = grasping.pad_rectangles(obs.position, grip_yaw, width + OPEN_MARGIN)
+        support = max(max(robot.top_under(r, exclude=obs.name), _wall_top_under(robot, r)) for r in pads)
+        plan = grasping.plan(obs.position, obs.size, obs.yaw, direction=k, shape=obs.shape, support_z=support)
         palm_bottom = plan.grasp[2] + grasping.PALM_ABOVE_SITE
         palm = grasping.palm_rectangle(plan.grasp, plan.yaw)
         under = max(robot.top_under(palm, exclude=obs.name), _wall_top_under(robot, palm))
-        options.append((max(0.0, under - palm_bottom), k, plan))
+        raised = max(0.0, support - (obs.position[2] - obs.size[2] / 2))  # of the object's height the pads miss
+        options.append((max(0.0, under - palm_bottom) + raised, k, plan))
     assert options, "checked by grasping.envelope"
     return min(options, key=lambda o: (o[0], o[1]))[2]
 
@@ -375,13 +383,20 @@ class DropTarget:
     yaw: float
 
 
-def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DROP_CANDIDATES) -> list[DropTarget]:
-    """The best places to release a held object in the box, best first, at least :data:`SPOT_SPREAD` apart.
+Footprint = tuple[np.ndarray, np.ndarray, float]
+
+
+def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DROP_CANDIDATES,
+                 taken: typing.Sequence[Footprint] = (), hand: str | None = None) -> list[DropTarget]:
+    """The best places to release a held object in the box, best first, at least :data:`SPOT_SPREAD` apart,
+    none overlapping the footprints ``taken`` (promised to another drop: nothing lies there yet to put this
+    one on, and that drop will need the room).
 
     The gripper turns by the least angle that aligns the object with the box's walls. A place is a point
     of a grid of :data:`SPOT_STEP` inside the walls (keeping :data:`SPOT_MARGIN` from them); lower is
     better (the box bottom while there is room, else the lowest of what was dropped before), then nearer
-    to the box's corner closest to the robot (so that the box fills from one corner).
+    to the box's corner closest to the shoulder of ``hand`` (None: to the robot), so that the box fills
+    from the corner the arm reaches best.
     """
     box, table = robot.world.scene.box, robot.world.scene.table
     centre = np.asarray(box.centre)
@@ -397,7 +412,7 @@ def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DRO
         half = half[::-1] if odd else half
     room = np.maximum(np.asarray(box.inner_size) / 2 - half - SPOT_MARGIN, 0.0)
     corners = [centre + np.array([sx, sy]) * room for sx in (-1, 1) for sy in (-1, 1)]
-    base = np.asarray(robot.world.scene.robot.base)
+    base = np.asarray(robot.world.scene.robot.base) if hand is None else robot.data.xpos[robot.world.body(hand[0] + "_shoulder")][:2]
     corner = min(corners, key=lambda c: float(np.linalg.norm(c - base)))
     axes = [np.linspace(-r, r, max(1, int(2 * r / SPOT_STEP) + 1)) for r in room]
     floor0 = table.height + box.wall
@@ -405,6 +420,8 @@ def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DRO
     for dx in axes[0]:
         for dy in axes[1]:
             c = centre + [dx, dy]
+            if any(np.all(np.abs(c - tc) < half + SPOT_GAP / 2 + th) for tc, th, _ in taken):
+                continue
             under = [(top, np.prod(np.clip(np.minimum(pc + ph, c + half) - np.maximum(pc - ph, c - half), 0, None)))
                      for pc, ph, top in robot.placed]
             under = [(top, area) for top, area in under if area > 0]
@@ -435,11 +452,15 @@ def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DRO
     return targets
 
 
-def plan_drop(robot: Robot, hand: str, q0: np.ndarray, start: np.ndarray, grip: Grasp, gripper_yaw: float):
-    """The first of :func:`drop_targets` that the arm reaches from posture ``q0`` (grip site at ``start``),
-    with its via-points and the reach; None when it reaches none."""
+def plan_drop(robot: Robot, hand: str, q0: np.ndarray, start: np.ndarray, grip: Grasp, gripper_yaw: float,
+              taken: typing.Sequence[Footprint] = (), tried: typing.Sequence[np.ndarray] = ()):
+    """The first of :func:`drop_targets` (none on ``taken``) that the arm reaches from posture ``q0``
+    (grip site at ``start``), not within :data:`SPOT_SPREAD` of a release position ``tried`` before, with
+    its via-points and the reach; None when it reaches none."""
     arm = robot.arms[hand]
-    for target in drop_targets(robot, grip, gripper_yaw):
+    for target in drop_targets(robot, grip, gripper_yaw, taken=taken, hand=hand):
+        if any(np.linalg.norm(target.release[:2] - t[:2]) < SPOT_SPREAD for t in tried):
+            continue
         path = carry_path(robot, start, target.release, grip.depth, grip.object)
         answer = reach(robot.model, arm.scratch, arm.arm, [(p, top_down(target.yaw)) for p in path], q0)
         if answer.reachable:
@@ -494,16 +515,23 @@ class Drop(Skill):
         robot: the robot.
         name: the object; it must be held (by ``hand`` when given).
         hand: the holding hand, or None to use whichever holds ``name``.
+        taken: footprints in the box promised to another drop (the other arm's), not to be used.
 
-    The carry goes through via-points above what lies between the object and the box. When the drop fails
-    with the object still held (``unreachable``, ``timeout``, a move that stalls), the skill first puts it
-    back where it was lifted from and opens the hand, then fails with that first cause: the arm is free.
+    The carry goes through via-points above what lies between the object and the box. A carry that stalls
+    short of its place aims again, from where the arm is, at the best place not tried yet (up to
+    :data:`REAIMS` times). When the drop fails with the object still held (``unreachable``, ``timeout``),
+    the skill first puts it back where it was lifted from and opens the hand, then fails with that first
+    cause: the arm is free.
 
     Once started it knows ``footprint`` (where in the box it puts the object), ``path`` (via-points) and
     ``release``.
     """
 
     timeout = DROP_TIMEOUT
+
+    def __init__(self, robot: Robot, name: str, hand: str | None = None, taken: typing.Sequence[Footprint] = ()):
+        super().__init__(robot, name, hand)
+        self.taken, self.tried = list(taken), []
 
     def _start(self) -> None:
         holder = self.robot.holder(self.object)
@@ -515,17 +543,25 @@ class Drop(Skill):
         if not self.robot.holding(self.hand, self.object):
             self._lost()
             return
-        pos, rot = arm.commanded_pose()
-        self.rot = rot
         self.grip = self.robot.held[self.hand]
-        planned = plan_drop(self.robot, self.hand, arm.q, pos, self.grip, math.atan2(-rot[0, 1], rot[1, 1]))
-        if planned is None:
+        self.rot = arm.commanded_pose()[1]
+        if not self._aim():
             self._halt(UNREACHABLE)
-            return
+
+    def _aim(self) -> bool:
+        """Start the carry from the commanded posture to the best reachable place not tried yet; False when
+        the arm reaches none."""
+        arm = self.robot.arms[self.hand]
+        pos, rot = arm.commanded_pose()
+        planned = plan_drop(self.robot, self.hand, arm.q, pos, self.grip, math.atan2(-rot[0, 1], rot[1, 1]), self.taken, self.tried)
+        if planned is None:
+            return False
         target, self.path, _ = planned
+        self.tried.append(target.release)
         self.footprint, self.release, self.yaw = target.footprint, target.release, target.yaw
         self.rot = top_down(self.yaw)
         self._go("carry", self.path, "lower", last_speed=SPEED_LOWER)
+        return True
 
     def _lost(self) -> None:
         self.robot.held.pop(self.hand, None)
@@ -574,8 +610,15 @@ class Drop(Skill):
     cause = ""
 
     def _halt(self, reason: str) -> None:
-        """A failure while the object is held puts it back first (unless halted from outside); when putting
-        it back fails too, the hand lets it go where it is, so that the arm is free."""
+        """A carry that stalls aims at another place; a failure while the object is held puts it back first
+        (unless halted from outside); when putting it back fails too, the hand lets it go where it is, so
+        that the arm is free."""
+        if reason == UNREACHABLE and self.phase == "carry" and not self.cause and len(self.tried) <= REAIMS \
+                and self.robot.holder(self.object) == self.hand:
+            self.robot.arms[self.hand].stop()
+            self._route = []
+            if self._aim():
+                return
         if self.cause and self.robot.holder(self.object) == self.hand:
             self.robot.held.pop(self.hand)
             self.robot.arms[self.hand].set_opening(self.grip.width + RELEASE_OPENING)

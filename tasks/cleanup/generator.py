@@ -10,8 +10,9 @@
 * the box (its size scaled to the number of objects) anywhere on the table that an arm reaches;
 * positions where at least one arm reaches both the grasp and the box (a user would not put an object
   where the robot cannot clear it away), with a gripper's width of free space around each object;
-* demonstrations that show random admissible orders (what lies on top first), with the hands of the
-  person chosen at random: the model abstracts them away.
+* demonstrations that show random admissible orders (what lies on top first, and what hides an object
+  from the head camera before it: the robot has to clear the view before it can take a hidden object),
+  with the hands of the person chosen at random: the model abstracts them away.
 
 The same seed gives the same scene and demonstrations. Nothing here knows how the robot's skills work
 beyond their envelope and the IK reachability that the skills check themselves.
@@ -22,6 +23,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import random
+import typing
 from dataclasses import dataclass
 from typing import Any
 
@@ -104,10 +106,14 @@ def random_scene(seed: int, objects: int | None = None) -> RandomScene:
     n = objects if objects is not None else rng.randint(MIN_OBJECTS, MAX_OBJECTS)
     for _ in range(60):  # a layout that does not fit starts over from a new box
         built = _Layout(rng, n).build()
-        if built is not None:
-            scene, stacks = built
-            scene = Scene(objects=scene.objects, table=scene.table, box=scene.box, source=f"random scene {seed}")
-            return RandomScene(seed, scene, _demonstrations(rng, scene), stacks, _occluded(scene))
+        if built is None:
+            continue
+        scene, stacks = built
+        scene = Scene(objects=scene.objects, table=scene.table, box=scene.box, source=f"random scene {seed}")
+        occlusion = _occlusion(scene)
+        if occlusion is not None:  # else an object is hidden by the box, not by objects the robot can clear
+            occluded, hidden_by = occlusion
+            return RandomScene(seed, scene, _demonstrations(rng, scene, hidden_by), stacks, occluded)
     raise ValueError(f"random scene {seed}: no layout of {n} objects found")
 
 
@@ -362,19 +368,20 @@ def _within_span(side: str, centre: tuple[float, float]) -> bool:
     return X_BAND[0] <= centre[0] <= X_BAND[1] and across <= ACROSS and math.hypot(centre[0] - sx, centre[1] - sy) <= ARM_SPAN
 
 
-def _demonstrations(rng: random.Random, scene: Scene) -> tuple[Demonstration, ...]:
-    """Demonstrations in random admissible orders: an object only after everything lying on it."""
-    above = {o.on: o.name for o in scene.objects if o.on is not None}
+def _demonstrations(rng: random.Random, scene: Scene, hidden_by: dict[str, set[str]]) -> tuple[Demonstration, ...]:
+    """Demonstrations in random admissible orders: an object only after everything lying on it and
+    everything that hides it from the head camera (``hidden_by``)."""
+    first = {n: set(hidden_by.get(n, ())) for n in scene.names}
+    for o in scene.objects:
+        if o.on is not None:
+            first[o.on].add(o.name)
     demos = []
     for k in range(DEMONSTRATIONS):
         order: list[str] = []
-        ready = [o.name for o in scene.objects if o.name not in above]  # nothing lies on them
-        while ready:
-            name = ready.pop(rng.randrange(len(ready)))
-            order.append(name)
-            support = scene.object(name).on
-            if support is not None:
-                ready.append(support)
+        while len(order) < len(first):
+            left = [n for n in scene.names if n not in order]
+            ready = [n for n in left if first[n] <= set(order)] or left  # (views in a cycle: any order)
+            order.append(ready[rng.randrange(len(ready))])
         tracks: dict[str, list[Segment]] = {"left": [], "right": []}
         t = rng.uniform(0.2, 0.6)
         for name in order:
@@ -387,11 +394,37 @@ def _demonstrations(rng: random.Random, scene: Scene) -> tuple[Demonstration, ..
     return tuple(demos)
 
 
-def _occluded(scene: Scene) -> tuple[str, ...]:
-    """The objects the head camera does not see once the scene has settled."""
+#: An object hides another when taking it away uncovers at least this share of the other's image.
+UNCOVERS = 0.05
+
+
+def _occlusion(scene: Scene) -> tuple[tuple[str, ...], dict[str, set[str]]] | None:
+    """The objects the head camera does not see once the scene has settled, and for each the objects that
+    hide part of it (each taken out of view in turn, on a copy of the world's state); None when one stays
+    hidden with every other object out of view (the box hides it: the robot would never find it)."""
+    import mujoco
+
     from robot_sim.perception import HeadCamera
     from robot_sim.world import World
 
     world = World(scene)
     camera = HeadCamera(world.model)
-    return tuple(n for n in scene.names if not camera.observe(world.data, n).visible)
+    model, data = world.model, world.data
+    occluded = tuple(n for n in scene.names if not camera.observe(data, n).visible)
+    def without(others: typing.Iterable[str]) -> mujoco.MjData:
+        away = mujoco.MjData(model)
+        away.qpos[:] = data.qpos
+        for other in others:
+            away.qpos[model.jnt_qposadr[model.body_jntadr[world.body(other)]] + 2] -= 5.0  # below the floor
+        mujoco.mj_kinematics(model, away)
+        mujoco.mj_camlight(model, away)
+        return away
+
+    hidden_by: dict[str, set[str]] = {}
+    for name in occluded:
+        others = [o for o in scene.names if o != name]
+        if not camera.observe(without(others), name).visible:
+            return None
+        seen = camera.visible_fraction(data, name)
+        hidden_by[name] = {o for o in others if camera.visible_fraction(without([o]), name) >= seen + UNCOVERS}
+    return occluded, hidden_by

@@ -102,7 +102,13 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
         self.skill, self._plan, self._unplanned, self._next_check, self._waiting = None, None, False, -math.inf, None
         self.feedback_message = f"{self.name}: starting"
         if self.workspaces is None or self.side is None:
-            self.skill = self.make(self.robot, self.obj, self.side)
+            self.skill = self._make()
+
+    def _make(self) -> sim_skills.Skill:
+        """The skill; a drop keeps off the place in the box that the other arm's pending drop reserved."""
+        if self.make is sim_skills.Drop and self.workspaces is not None and self.side is not None:
+            return sim_skills.Drop(self.robot, self.obj, self.side, taken=self.workspaces.taken(self.side))
+        return self.make(self.robot, self.obj, self.side)
 
     @property
     def side(self) -> str | None:
@@ -114,7 +120,7 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
             if why:
                 self.feedback_message = f"{self.name}: {why}"
                 return Status.RUNNING
-            self.skill = self.make(self.robot, self.obj, self.side)
+            self.skill = self._make()
         status = self.skill.step()
         if self._unplanned and status is sim_skills.Status.RUNNING and self.skill.phase != self.skill.first_phase:
             # it found its object only now (it was hidden): claim the lift it just planned, or give way
@@ -143,29 +149,36 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
             return self._waiting
         if fresh or self._plan is None or now - self._plan[-1] >= REPLAN:
             self._plan = (*self._route(ws, side), now)
-        postures, pending, held, _ = self._plan
-        self._waiting = ws.request(side, postures, pending, held, carry=self.make is sim_skills.Drop)
+        postures, pending, held, spot, _ = self._plan
+        carry = self.make is sim_skills.Drop
+        if not carry and postures and spot is None and self.drops() and ws.taken(side):
+            # its drop finds no place but the one the other arm's drop reserved: wait until that one is done
+            self._waiting = f"waiting for the {self._other} arm's drop"
+        else:
+            self._waiting = ws.request(side, postures, pending, held, carry=carry, spot=spot)
         self._next_check = now + RECHECK
         return self._waiting
 
-    def _route(self, ws: Workspaces, side: str) -> tuple[list, list, str | None]:
-        """(postures of the skill, of the drop that follows, the object moving with the hand)."""
+    def _route(self, ws: Workspaces, side: str) -> tuple[list, list, str | None, sim_skills.Footprint | None]:
+        """(postures of the skill, of the drop that follows, the object moving with the hand, the place in the
+        box that drop aims at)."""
         robot = self.robot
         if self.make is sim_skills.Drop:
             grip = robot.held.get(side)
             if grip is None or grip.object != self.obj:
-                return [], [], None  # it fails ``not held`` without moving
+                return [], [], None, None  # it fails ``not held`` without moving
             pos, rot = robot.arms[side].commanded_pose()
             route = ws.drop_route(side, robot.arms[side].q.copy(), pos, grip, math.atan2(-rot[0, 1], rot[1, 1]))
             # no drop place reached: the skill puts the object back where its lift took it from
-            return (route if route is not None else ws.arms[side].route[::-1]), [], self.obj
+            return (route[0] if route is not None else ws.arms[side].route[::-1]), [], self.obj, None
         planned = ws.lift_route(side, self.obj)
         if planned is None:  # hidden, blocked, outside the envelope or unreachable: it fails before moving
             self._unplanned = True
-            return [], [], None
+            return [], [], None, None
         postures, lifted, grip, yaw = planned
-        pending = (ws.drop_route(side, postures[-1], lifted, grip, yaw) or []) if self.drops() else []
-        return postures, pending, None
+        drop = ws.drop_route(side, postures[-1], lifted, grip, yaw) if self.drops() else None
+        pending, spot = drop if drop is not None else ([], None)
+        return postures, pending, None, spot
 
     def terminate(self, new_status: Status) -> None:
         if self.workspaces is not None and self.side is not None and self._plan is not None:

@@ -8,6 +8,10 @@ holds) keeps :data:`CLEARANCE` from the other arm at everything that arm may do:
 postures its running skill claimed, where it is commanded to go, and the drop its thread has still to do
 (predicted when its lift was granted). Otherwise the skill waits, RUNNING, saying why.
 
+A lift granted with its drop predicted also reserves the place in the box that drop aims at: the other
+arm's drops keep off it (:meth:`Workspaces.taken`) until this arm's drop has ended, so that the place a
+lift was granted for is still there when its drop starts.
+
 Claims are first come, first served: an arm that starts a lift while the other carries an object checks
 its lift against that carry and the carry's drop; the other arm's drop never waits for it. The one wait
 that could last for ever, an arm blocked by the other one idling in its park posture (which, in the
@@ -48,11 +52,12 @@ YIELD_OFFSETS = ((0.0, -0.5, -0.3), (0.1, -0.5, -0.2), (0.2, -0.5, -0.1), (0.0, 
 @dataclasses.dataclass
 class _Arm:
     """What one arm may do: the postures claimed by its skill (after it ended, the last one), its thread's
-    pending drop, and the whole route of its last granted claim."""
+    pending drop (and the place in the box it reserves), and the whole route of its last granted claim."""
 
     claim: list[np.ndarray] = dataclasses.field(default_factory=list)
     pending: list[np.ndarray] = dataclasses.field(default_factory=list)
     route: list[np.ndarray] = dataclasses.field(default_factory=list)
+    spot: sim_skills.Footprint | None = None
     busy: bool = False  # a skill of this arm runs
     yielding: bool = False  # sent out of the other arm's way while idle
 
@@ -111,10 +116,12 @@ class Workspaces:
         grip = Grasp(obj, plan.depth, plan.height, plan.grasp, tuple(obs.size), obs.shape, float(obs.yaw - plan.yaw), plan.width)
         return postures, plan.lifted, grip, plan.yaw
 
-    def drop_route(self, side: str, q0: np.ndarray, start: np.ndarray, grip: Grasp, yaw: float) -> list[np.ndarray] | None:
+    def drop_route(self, side: str, q0: np.ndarray, start: np.ndarray, grip: Grasp, yaw: float
+                   ) -> tuple[list[np.ndarray], sim_skills.Footprint] | None:
         """The postures of a drop from posture ``q0`` (grip site at ``start``): the carry to the first reachable
-        place in the box, the retreat up and the way to the park posture."""
-        planned = sim_skills.plan_drop(self.robot, side, q0, start, grip, yaw)
+        place in the box not :meth:`taken` by the other arm, the retreat up and the way to the park posture;
+        with the footprint of that place."""
+        planned = sim_skills.plan_drop(self.robot, side, q0, start, grip, yaw, self.taken(side))
         if planned is None:
             return None
         target, path, _ = planned
@@ -124,20 +131,28 @@ class Workspaces:
         if carry is None:
             return None
         park = self.robot.arms[side].arm.park
-        return carry + [carry[-1] + (park - carry[-1]) * k / BETWEEN for k in range(1, BETWEEN + 1)]
+        return carry + [carry[-1] + (park - carry[-1]) * k / BETWEEN for k in range(1, BETWEEN + 1)], target.footprint
+
+    def taken(self, side: str) -> list[sim_skills.Footprint]:
+        """The place in the box that the other arm's pending drop reserved (none when it has none)."""
+        spot = self.arms[SIDES[1 - SIDES.index(side)]].spot
+        return [spot] if spot is not None else []
 
     # -- claims ----------------------------------------------------------------------------------
 
     def request(self, side: str, postures: typing.Sequence[np.ndarray], pending: typing.Sequence[np.ndarray] = (),
-                held: str | None = None, carry: bool = False) -> str | None:
-        """Claim ``postures`` for a skill of ``side`` (and its thread's ``pending`` drop): None when granted,
-        else why it waits. A lift keeps clear of the other arm's pending drop too; a ``carry`` (the drop of
-        an object already held) does not: the other arm's drop, if it has one, waits for this one. An idle
-        other arm in the way is sent to a yield posture."""
+                held: str | None = None, carry: bool = False, spot: sim_skills.Footprint | None = None) -> str | None:
+        """Claim ``postures`` for a skill of ``side`` (and its thread's ``pending`` drop, aiming at ``spot`` in
+        the box): None when granted, else why it waits. A lift keeps clear of the other arm's pending drop
+        too; a ``carry`` (the drop of an object already held) does not: the other arm's drop, if it has one,
+        waits for this one. An idle other arm in the way is sent to a yield posture. A carry keeps the spot
+        its lift reserved until it ends."""
         other = SIDES[1 - SIDES.index(side)]
         theirs = self._reserved(other, pending=not carry)
         if self._apart(side, list(postures), held, other, theirs):
-            self.arms[side] = _Arm(list(postures), list(pending), list(postures), busy=True)
+            if carry:
+                spot = self.arms[side].spot
+            self.arms[side] = _Arm(list(postures), list(pending), list(postures), spot=spot, busy=True)
             self.arms[other].yielding = False
             return None
         mover = self.arms[other]
@@ -154,7 +169,7 @@ class Workspaces:
         arm.busy = False
         arm.claim = arm.claim[-1:]
         if side not in self.robot.held:
-            arm.pending = []
+            arm.pending, arm.spot = [], None
 
     def _now(self, side: str) -> np.ndarray:
         return self.robot.data.qpos[self.robot.arms[side].arm.qpos].copy()
