@@ -405,9 +405,9 @@ def _occlusion(scene: Scene) -> tuple[tuple[str, ...], dict[str, set[str]]] | No
     import mujoco
 
     from robot_sim.perception import HeadCamera
-    from robot_sim.world import World
+    from tasks.cleanup.arena import cleanup_world
 
-    world = World(scene)
+    world = cleanup_world(scene)
     camera = HeadCamera(world.model)
     model, data = world.model, world.data
     occluded = tuple(n for n in scene.names if not camera.observe(data, n).visible)
