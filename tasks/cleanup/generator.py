@@ -411,6 +411,7 @@ def _occlusion(scene: Scene) -> tuple[tuple[str, ...], dict[str, set[str]]] | No
     camera = HeadCamera(world.model)
     model, data = world.model, world.data
     occluded = tuple(n for n in scene.names if not camera.observe(data, n).visible)
+
     def without(others: typing.Iterable[str]) -> mujoco.MjData:
         away = mujoco.MjData(model)
         away.qpos[:] = data.qpos
