@@ -205,6 +205,12 @@ def _margin_ladder(margin: float) -> tuple[np.ndarray, np.ndarray]:
     return ladder, rising
 
 
+_APART_AT = 4096
+"""Batches at least this large first set aside the pairs that lie apart (most pairs of a demonstration;
+in smaller batches the per-call overhead of doing so outweighs what it saves)."""
+_BEFORE, _AFTER = Relation.BEFORE.index, Relation.AFTER.index
+
+
 def relate_arrays(
     xs: np.ndarray, xe: np.ndarray, ys: np.ndarray, ye: np.ndarray, margin: float = DEFAULT_MARGIN
 ) -> np.ndarray:
@@ -213,6 +219,19 @@ def relate_arrays(
     Inputs are validated by the caller (finite, start < end); ``margin`` must be >= 0.
     """
     xs, xe, ys, ye = (np.asarray(a, dtype=float) for a in (xs, xe, ys, ye))
+    if xs.ndim == 1 and xs.size >= _APART_AT:
+        # x ends more than the margin before y starts (or starts more than it after y ends): then all
+        # four differences lie beyond every m_n on one side, so the first try gives before (after) alone.
+        near = (xe - ys >= -margin) & (xs - ye <= margin)
+        if 2 * np.count_nonzero(near) < xs.size:
+            result = np.where(xs < ys, _BEFORE, _AFTER)  # right for the pairs apart
+            near = np.flatnonzero(near)
+            result[near] = _relate_near(xs[near], xe[near], ys[near], ye[near], margin)
+            return result
+    return _relate_near(xs, xe, ys, ye, margin)
+
+
+def _relate_near(xs: np.ndarray, xe: np.ndarray, ys: np.ndarray, ye: np.ndarray, margin: float) -> np.ndarray:
     d = np.empty((4, *xs.shape))
     np.subtract(xs, ys, out=d[0])  # ss
     np.subtract(xe, ye, out=d[1])  # ee

@@ -11,20 +11,21 @@ demonstrations in any order gives exactly the same model, whatever the weights.
 from __future__ import annotations
 
 import json
+import operator
 import pathlib
-from collections import Counter
 from dataclasses import dataclass
 from typing import Any, Iterable
 
 import numpy as np
 
-from ttm.allen import DEFAULT_MARGIN, INVERSE_INDEX, MAX_MARGIN, RELATIONS, Relation, parse_relation, relate_arrays
+from ttm.allen import DEFAULT_MARGIN, INVERSE_INDEX, MAX_MARGIN, RELATIONS, Relation, parse_relation
 from ttm.counts import MAX_FREQUENCY, MAX_TOTAL_WEIGHT, WEIGHT_QUANTUM, SparseCounts, units
 from ttm.demonstration import MAX_WEIGHT, Demonstration
 from ttm.errors import ModelError
 from ttm.files import Invalid, number, read_json, shown, write_atomic
 from ttm.model_file import MODEL_FORMAT, ModelDocument
-from ttm.pairs import MAX_ACTIONS, add_pairs, chunks, component_labels, local_pairs, pair_key, pairs_of
+from ttm.pairs import MAX_ACTIONS, component_labels, local_pairs, pair_key
+from ttm.tally import Shown, count_relations, count_shown
 
 __all__ = [
     "MAX_ACTIONS", "MAX_FREQUENCY", "MAX_TOTAL_WEIGHT", "MODEL_FORMAT", "WEIGHT_QUANTUM", "ModelArrays", "ModelError",
@@ -32,8 +33,7 @@ __all__ = [
 ]
 
 _N = len(RELATIONS)
-_SAME, _OTHER_FIRST = np.array([0]), np.array([1, 0])
-"""``flip`` of :func:`~ttm.pairs.add_pairs` for together (symmetric) and first_before (which of the pair came first)."""
+_ACTION, _START, _END = (operator.attrgetter(a) for a in ("action", "start", "end"))
 
 
 @dataclass(frozen=True)
@@ -155,7 +155,8 @@ class TemporalTaskModel:
         """
         if self._snapshot is None:
             n = len(self._names)
-            pairs, _ = self._together.items()
+            pairs, weight = self._together.items()
+            pairs = pairs[weight != 0]  # a pair shown only at weight 0 is not in the file either
             label = component_labels(n, pairs // MAX_ACTIONS, pairs % MAX_ACTIONS)
             by_name = np.array(sorted(range(n), key=self._names.__getitem__), dtype=np.int64)
             _, first, inverse = np.unique(label[by_name], return_index=True, return_inverse=True)
@@ -200,17 +201,14 @@ class TemporalTaskModel:
 
     # ---------------------------------------------------------------------------------------- updating
 
-    def _ids(self, actions: Iterable[str]) -> np.ndarray:
-        ids = []
-        for a in actions:
-            i = self._index.get(a)
-            if i is None:
-                if len(self._names) >= MAX_ACTIONS:
-                    raise ModelError(f"a model holds at most {MAX_ACTIONS} actions; {a!r} is one more")
-                i = self._index[a] = len(self._names)
-                self._names.append(a)
-            ids.append(i)
-        return np.asarray(ids, dtype=np.int64)
+    def _ids(self, actions: list[str]) -> np.ndarray:
+        """The ids of ``actions``; a new action gets the next id."""
+        for a in dict.fromkeys(a for a in actions if a not in self._index):  # new ones, in order
+            if len(self._names) >= MAX_ACTIONS:
+                raise ModelError(f"a model holds at most {MAX_ACTIONS} actions; {a!r} is one more")
+            self._index[a] = len(self._names)
+            self._names.append(a)
+        return np.fromiter(map(self._index.__getitem__, actions), np.int64, len(actions))
 
     def add(self, demo: Demonstration, weight: float | None = None) -> None:
         """Add one demonstration: every pair of segments of different actions counts its relation.
@@ -233,32 +231,23 @@ class TemporalTaskModel:
         """
         demos = list(demos)
         units = np.array([self._weight_units(d, weight) for d in demos], dtype=np.int64)
-        peak = self._check_range(demos, units)
         sizes = np.array([sum(len(t) for t in d.tracks.values()) for d in demos], dtype=np.int64)
         segments = [s for d in demos for t in d.tracks.values() for s in t]
-        ids = self._ids(s.action for s in segments)
-        starts = np.fromiter((s.start for s in segments), float, len(segments))
-        ends = np.fromiter((s.end for s in segments), float, len(segments))
-        offsets = np.concatenate([[0], np.cumsum(sizes)])
-        for chunk in chunks(sizes):
-            self._count_pairs(ids, starts, ends, units, offsets, sizes, chunk)
-        # Each action a demonstration shows, with its first start: support, together and first_before.
-        demo_of = np.repeat(np.arange(len(demos)), sizes)
-        order = np.lexsort((starts, ids, demo_of))
-        d, i, t = demo_of[order], ids[order], starts[order]
-        head = np.concatenate([[True], (d[1:] != d[:-1]) | (i[1:] != i[:-1])]) if len(d) else np.zeros(0, bool)
-        d, i, t = d[head], i[head], t[head]
-        self._support.add(i, units[d])
-        shown = np.bincount(d, minlength=len(demos))
-        shown_at = np.concatenate([[0], np.cumsum(shown)])
-        for chunk in chunks(shown):
-            x, y = pairs_of(shown, shown_at, chunk)
-            lo, hi = i[x], i[y]  # ids ascend within a demonstration: lo < hi
-            add_pairs(self._together, lo, hi, 0, 1, units[d[x]], _SAME, ascending=True)
-            tx, ty = t[x], t[y]
-            ordered = tx != ty  # which came first, 0: lo, 1: hi (a tie counts for neither)
-            add_pairs(self._first, lo[ordered], hi[ordered], (ty < tx)[ordered], 2,
-                      np.ones(int(ordered.sum()), dtype=np.int64), _OTHER_FIRST, ascending=True)
+        known = len(self._names)
+        try:
+            ids = self._ids(list(map(_ACTION, segments)))
+            starts = np.fromiter(map(_START, segments), float, len(segments))
+            shown = Shown.of(np.repeat(np.arange(len(demos)), sizes), ids, starts)
+            peak = self._check_range(shown, units)
+        except ModelError:
+            for name in self._names[known:]:  # the model stays as it was
+                del self._index[name]
+            del self._names[known:]
+            raise
+        ends = np.fromiter(map(_END, segments), float, len(segments))
+        count_relations(self._freq, ids, starts, ends, units, sizes, self.margin)
+        self._support.add(shown.action, units[shown.demo])
+        count_shown(self._together, self._first, shown, units)
         self._total += int(units.sum())
         self._count += len(demos)
         self._peak = peak
@@ -272,11 +261,8 @@ class TemporalTaskModel:
         except Invalid as e:
             raise ModelError(f"demonstration {demo.name!r}: {e}") from None
 
-    def _check_range(self, demos: list[Demonstration], units: np.ndarray) -> int:
+    def _check_range(self, shown: Shown, units: np.ndarray) -> int:
         """The new bound of every frequency, after checking that the total and the frequencies stay exact.
-
-        A frequency grows per demonstration by at most its weight times the product of the two largest
-        occurrence counts of different actions.
 
         Raises:
             ModelError: when the model would leave the range it holds exactly.
@@ -285,24 +271,11 @@ class TemporalTaskModel:
         if total > 2**53:
             raise ModelError(f"the summed weight would reach {total * WEIGHT_QUANTUM:.6g}, above the model's exact "
                              f"limit {MAX_TOTAL_WEIGHT:.6g}")
-        peak = self._peak
-        for d, u in zip(demos, units.tolist()):
-            top = sorted(Counter(s.action for t in d.tracks.values() for s in t).values())[-2:]
-            peak += top[0] * top[1] * u if len(top) == 2 else 0
+        peak = self._peak + shown.peak_growth(units)
         if peak > 2**62:
             raise ModelError(f"relation frequencies could reach {peak * WEIGHT_QUANTUM:.6g}, above the model's exact "
                              f"limit {MAX_FREQUENCY:.6g} (lower the weights)")
         return peak
-
-    def _count_pairs(self, ids, starts, ends, units, offsets, sizes, demos: range) -> None:
-        i, j = pairs_of(sizes, offsets, demos)
-        n = sizes[demos.start:demos.stop]
-        w = np.repeat(units[demos.start:demos.stop], n * (n - 1) // 2)  # each pair's weight
-        a, b = ids[i], ids[j]
-        keep = a != b
-        i, j, a, b, w = i[keep], j[keep], a[keep], b[keep], w[keep]
-        rel = relate_arrays(starts[i], ends[i], starts[j], ends[j], self.margin)
-        add_pairs(self._freq, a, b, rel, _N, w, INVERSE_INDEX)
 
     def forbid(self, a: str, relation: Relation | str, b: str) -> None:
         """Freeze the frequency of ``a relation b`` at zero for good, and the contrary edge's inverse.
@@ -435,7 +408,7 @@ class TemporalTaskModel:
             raise ModelError(f"{where}not a {MODEL_FORMAT} document (format: {shown(got)})")
         doc = ModelDocument(d, where)
         model = cls(doc.margin)
-        ids = model._ids(name for name, _ in doc.actions)
+        ids = model._ids([name for name, _ in doc.actions])
         model._support.add(ids, np.array([support for _, support in doc.actions], dtype=np.int64))
         together, first, freq = [], [], []
         for a, b, shown_together, (a_first, b_first), relations in doc.edges:

@@ -44,16 +44,21 @@ def add_pairs(counts: SparseCounts, a: np.ndarray, b: np.ndarray, sub: np.ndarra
         local = np.cumsum(present) - 1  # an id's position among the batch's ids (order kept)
         dense = np.zeros(k * k * per, dtype=np.int64)
         np.add.at(dense, (local[a] * k + local[b]) * per + sub, values)
-        dense = dense.reshape(k, k, per)
-        lo, hi = upper_pairs(k)
-        both = dense[lo, hi] + dense[hi, lo][:, flip]  # (pairs, per), seen from the lower id
-        pair, sub = np.nonzero(both)
-        counts.add(pair_key(ids[lo[pair]], ids[hi[pair]]) * per + sub, both[pair, sub])
+        add_dense(counts, ids, dense.reshape(k, k, per), flip)
     elif ascending:
         counts.add(pair_key(a, b) * per + sub, values)
     else:
         up = a < b
         counts.add(pair_key(np.minimum(a, b), np.maximum(a, b)) * per + np.where(up, sub, flip[sub]), values)
+
+
+def add_dense(counts: SparseCounts, ids: np.ndarray, dense: np.ndarray, flip: np.ndarray) -> None:
+    """Add the nonzero counts of ``dense[x, y, sub]`` (``sub`` of ``ids[x]`` to ``ids[y]``; ``ids``
+    ascending) to the entries of the pairs; the diagonal is not read."""
+    lo, hi = upper_pairs(len(ids))
+    both = dense[lo, hi] + dense[hi, lo][:, flip]  # (pairs, per), seen from the lower id
+    pair, sub = np.nonzero(both)
+    counts.add(pair_key(ids[lo[pair]], ids[hi[pair]]) * dense.shape[2] + sub, both[pair, sub])
 
 
 def local_pairs(pair: np.ndarray, local: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -77,32 +82,28 @@ def component_labels(n: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         label = new
 
 
-def chunks(sizes: np.ndarray) -> Iterator[range]:
-    """Consecutive demonstrations whose pairs number about 2 million at a time (bounded memory)."""
-    pairs_so_far = np.cumsum(sizes * (sizes - 1) // 2)
-    if len(sizes) and pairs_so_far[-1] <= 2_000_000:  # all at once (one demonstration, say)
-        yield range(len(sizes))
+def pair_groups(sizes: np.ndarray, offsets: np.ndarray, limit: int = 2_000_000) -> Iterator[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """The index pairs x < y of the items of each demonstration (items from ``offsets``), for
+    demonstrations of one size at a time and about ``limit`` pairs at a time (bounded memory; at least
+    one demonstration): the demonstrations (m,), and x and y (m * pairs of that size, demonstration-major)."""
+    if len(sizes) == 1:  # one demonstration (add)
+        x, y = upper_pairs(int(sizes[0]))
+        if len(x):
+            yield np.zeros(1, np.int64), *((x, y) if offsets[0] == 0 else (x + offsets[0], y + offsets[0]))
         return
-    start = 0
-    while start < len(sizes):
-        done = pairs_so_far[start - 1] if start else 0
-        stop = max(start + 1, int(np.searchsorted(pairs_so_far, done + 2_000_000)))
-        yield range(start, min(stop, len(sizes)))
-        start = stop
-
-
-def pairs_of(sizes: np.ndarray, offsets: np.ndarray, demos: range) -> tuple[np.ndarray, np.ndarray]:
-    """Index pairs x < y of the items of each demonstration in ``demos`` (items from ``offsets``)."""
-    if len(demos) == 1 and offsets[demos[0]] == 0:  # one demonstration's own items (add)
-        return upper_pairs(int(sizes[demos[0]]))
-    pairs = [upper_pairs(int(sizes[k])) for k in demos]
-    if not pairs:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    return (np.concatenate([p[0] + offsets[k] for p, k in zip(pairs, demos)]),
-            np.concatenate([p[1] + offsets[k] for p, k in zip(pairs, demos)]))
+    for size in np.unique(sizes[sizes > 1]).tolist():
+        which = np.flatnonzero(sizes == size)
+        x, y = upper_pairs(size)
+        step = max(1, limit // len(x))
+        for k in range(0, len(which), step):
+            at = offsets[which[k:k + step], None]
+            yield which[k:k + step], (at + x).ravel(), (at + y).ravel()
 
 
 @functools.lru_cache(maxsize=256)
 def upper_pairs(size: int) -> tuple[np.ndarray, np.ndarray]:
-    """Index pairs i < j of ``size`` segments (cached: demonstrations repeat their sizes)."""
-    return np.triu_indices(size, k=1)
+    """Index pairs i < j of ``size`` segments (cached, so read-only: demonstrations repeat their sizes)."""
+    pairs = np.triu_indices(size, k=1)
+    for p in pairs:
+        p.flags.writeable = False
+    return pairs

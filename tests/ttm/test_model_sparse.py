@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from benchmarks.bench_model import distinct, simultaneous
-from tests.ttm.structure_cases import random_cases
+from tests.ttm.structure_cases import BIMACS, random_cases
+from ttm import tally
 from ttm.allen import Relation
-from ttm.demonstration import Demonstration, Segment
+from ttm.demonstration import Demonstration, Segment, load_demonstrations
 from ttm.inference import explain, infer, infer_with_trace
 from ttm.model import TemporalTaskModel
 
@@ -87,3 +88,26 @@ def test_explain_across_components_says_never_shown_together():
     a, b = m.components()[0].actions[0], m.components()[1].actions[0]
     text = explain(trace, a, b)
     assert text.startswith(f"{a} -> {b}: never shown together") and "no order between them" in text
+
+
+def test_a_batch_summed_over_its_actions_equals_every_pair_keyed(monkeypatch):
+    # Real takes (recurring actions: hold bowl, lift cereals) at weights from 0 to 1e6, plus the muesli
+    # demonstrations: few actions, so update() sums the batch over its actions' pairs first.
+    demos = load_demonstrations(BIMACS) + load_demonstrations("tasks/muesli/demonstrations")
+    weighted = [Demonstration(d.name, d.tracks, w) for d, w in zip(demos, [0, 0.1, 1, 3.3, 1e6] * len(demos))]
+    summed = model_of(weighted)
+    monkeypatch.setattr(tally, "_DENSE_MIN", 2**62)  # key every pair
+    keyed = model_of(weighted)
+    assert summed == keyed and summed.dumps() == keyed.dumps()
+    assert [c.actions for c in summed.components()] == [c.actions for c in keyed.components()]
+    one_by_one = TemporalTaskModel()
+    for d in weighted:
+        one_by_one.add(d)
+    assert one_by_one.dumps() == summed.dumps()
+
+
+def test_a_demonstration_at_weight_zero_links_no_components():
+    m = model_of(tagged(distinct(1, 4), "X") + tagged(distinct(1, 4), "Y"))
+    bridge = Demonstration("bridge", {"left": (Segment(0, 1, "use", "o0X"),), "right": (Segment(0, 1, "use", "o0Y"),)}, 0.0)
+    m.update([bridge])
+    assert len(m.components()) == 2 and len(TemporalTaskModel.from_dict(m.to_dict()).components()) == 2
