@@ -20,8 +20,10 @@ class ModelDocument:
 
     Besides the form of every field it checks what a model written by :meth:`TemporalTaskModel.save` always
     satisfies, so that a tampered or corrupted file is refused: a support at most the total weight,
-    ``together`` at most both supports, ``first_before`` counts at most the number of demonstrations,
-    forbidden rules between two different actions.
+    ``together`` at most both supports, an edge's frequencies summing to at least ``together`` (unless a
+    forbidden rule zeroed one of them), ``first_before`` counts at most the number of demonstrations,
+    forbidden rules between two different actions. A frequency above ``together`` is no error: an action
+    that recurs in a demonstration relates each of its occurrences (the KIT takes: 59 of 267 edges).
 
     Raises:
         ModelError: ``"<file>: <item>: <reason>"``.
@@ -48,6 +50,7 @@ class ModelDocument:
                 self.actions.append((name, support[name]))
             self.edges: list[tuple[str, str, int, tuple[int, int], dict[int, int]]] = []
             seen: set[frozenset[str]] = set()
+            short: list[int] = []  # edges whose frequencies sum to less than together
             self.peak = 0
             for k, e in enumerate(array(d["edges"], "'edges'")):
                 item = f"edge {k}"
@@ -69,6 +72,8 @@ class ModelDocument:
                     freq[parse_relation(rel).index] = fixed = units(number(value, f"frequency {rel!r}", 0, MAX_FREQUENCY))
                     self.peak = max(self.peak, fixed)
                 self.edges.append((a, b, together, first, freq))  # type: ignore[arg-type]
+                if sum(freq.values()) < together:
+                    short.append(k)
             self.forbidden: set[tuple[str, int, str]] = set()
             for k, f in enumerate(array(d.get("forbidden", []), "'forbidden'")):
                 item = f"forbidden rule {k}"
@@ -80,6 +85,16 @@ class ModelDocument:
                 if not isinstance(relation, str) or relation not in _RELATION_NAMES:
                     raise Invalid(f"unknown relation {shown(relation)} (known: {', '.join(_RELATION_NAMES)})")
                 self.forbidden.add((a, parse_relation(relation).index, b))
+            # Each demonstration that shows both actions relates at least one pair of their segments
+            # with its weight, so an edge's frequencies sum to at least together; more when an action
+            # recurs (one frequency may then exceed together too), less only where a rule zeroed one.
+            ruled = {frozenset((a, b)) for a, _, b in self.forbidden}
+            for k in short:
+                a, b, together, _, freq = self.edges[k]
+                if frozenset((a, b)) not in ruled:
+                    item = f"edge {k} ({a!r} -> {b!r})"
+                    raise Invalid(f"its frequencies sum to {sum(freq.values()) * WEIGHT_QUANTUM:g}, less than 'together' "
+                                  f"({together * WEIGHT_QUANTUM:g}): every demonstration showing both relates them")
         except Invalid as e:
             raise ModelError(f"{where}{item}: {e}") from None
 

@@ -16,6 +16,8 @@ import sys
 import pytest
 
 from tasks.cli import MAX_LINE, main
+from tests.ttm.structure_cases import BIMACS
+from ttm.demonstration import load_demonstrations
 from ttm.files import SHOWN
 from ttm.model import TemporalTaskModel
 
@@ -311,6 +313,9 @@ TAMPERED = {
         (lambda d: d["actions"][0].update(support=d["total_weight"] + 1), "action 0 ('drop cereal_bars'): 'support' must be a number >= 0 and <= 18"),
     "first_before above the demonstrations":
         (lambda d: d["edges"][0].update(first_before=[10, 1]), "'first_before' counts [10, 1] exceed the 10 demonstrations"),
+    "frequencies summing to less than together":
+        (lambda d: d["edges"][0].update(frequencies={"before": d["edges"][0]["together"] / 2}),
+         "edge 0 ('drop cereal_bars' -> 'drop rusk'): its frequencies sum to 9, less than 'together' (18)"),
     "together above a support":
         (lambda d: next(a for a in d["actions"] if a["name"] == d["edges"][0]["from"]).update(support=0.5),
          "exceeds the support of"),
@@ -333,6 +338,20 @@ def test_tampered_models_are_refused(capsys, tmp_path, case):
     change(doc)
     path = write(tmp_path / "m.json", doc)
     refused(capsys, ["infer", path], path, named, folder=tmp_path)
+
+
+def test_frequencies_above_together_load_when_an_action_recurs(tmp_path):
+    # The KIT takes repeat actions (hold bowl, lift cereals): each occurrence is related, so frequencies
+    # legitimately exceed together; and a rule that zeroes a frequency may leave less than together.
+    model = TemporalTaskModel()
+    model.update(load_demonstrations(BIMACS))
+    doc = model.to_dict()
+    assert any(max(e["frequencies"].values()) > e["together"] for e in doc["edges"])
+    edge = next(e for e in doc["edges"] if list(e["frequencies"]) == ["before"])
+    model.forbid(edge["from"], "before", edge["to"])
+    model.save(tmp_path / "m.json")
+    assert TemporalTaskModel.load(tmp_path / "m.json") == model
+    assert main(["infer", str(tmp_path / "m.json")]) == 0
 
 
 @pytest.mark.parametrize("flags, named", [
