@@ -410,6 +410,8 @@ def test_error_lines_are_bounded_even_for_megabyte_inputs(capsys, tmp_path):
 _KILL = """
 import os, signal, sys
 sys.argv[0] = "ttm"
+# As from a shell: a parent that ignores SIGINT (a pytest worker after Ray started in it) passes that on.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 real = os.fsync
 def fsync(fd):  # the signal arrives while the temporary file exists, deterministically
     os.kill(os.getpid(), signal.{sig})
