@@ -23,6 +23,7 @@ import numpy as np
 
 from robot_sim import grasp as grasping
 from robot_sim.arm import MAX_OPENING
+from robot_sim.carry import carry_path, fixture_top_under
 from robot_sim.control import top_down
 from robot_sim.perception import Observation
 from robot_sim.reach import reach
@@ -86,8 +87,6 @@ DROP_TIMEOUT = 10.0
 STALL_TIME = 0.6
 #: Speeds (m/s) of the carry and of the last, lowering move before a release.
 SPEED_CARRY, SPEED_LOWER = 0.35, 0.15
-#: Horizontal distance (m) from the carry's straight line within which objects count as obstacles.
-CARRY_CORRIDOR = 0.15
 #: A put-down (recovery) releases the object this far (m) above where it was lifted from; it has this long (s).
 PUT_DOWN_CLEARANCE = 0.004
 RECOVERY_TIMEOUT = 8.0
@@ -264,29 +263,21 @@ def plan_lift(robot: Robot, obs: Observation) -> grasping.GraspPlan:
 
     The pad tips stay clear of the highest top under the open pads (the table, the object below, a
     neighbour: :func:`robot_sim.grasp.grasp_height`). Of the directions the fingers may close along, the
-    one whose palm stays clear of the neighbours' tops and of the box walls, and whose pads grip the most of
+    one whose palm stays clear of the neighbours' tops and of the fixture's walls, and whose pads grip the most of
     the object's height (or, when none does, the one with the least of both in the way) is taken, the
     object's y side first."""
     options = []
     for k, (grip_yaw, width) in enumerate(grasping.grip_directions(obs.size, obs.yaw, obs.shape)):
         pads = grasping.pad_rectangles(obs.position, grip_yaw, width + OPEN_MARGIN)
-        support = max(max(robot.top_under(r, exclude=obs.name), _wall_top_under(robot, r)) for r in pads)
+        support = max(max(robot.top_under(r, exclude=obs.name), fixture_top_under(robot, r)) for r in pads)
         plan = grasping.plan(obs.position, obs.size, obs.yaw, direction=k, shape=obs.shape, support_z=support)
         palm_bottom = plan.grasp[2] + grasping.PALM_ABOVE_SITE
         palm = grasping.palm_rectangle(plan.grasp, plan.yaw)
-        under = max(robot.top_under(palm, exclude=obs.name), _wall_top_under(robot, palm))
+        under = max(robot.top_under(palm, exclude=obs.name), fixture_top_under(robot, palm))
         raised = max(0.0, support - (obs.position[2] - obs.size[2] / 2))  # of the object's height the pads miss
         options.append((max(0.0, under - palm_bottom) + raised, k, plan))
     assert options, "checked by grasping.envelope"
     return min(options, key=lambda o: (o[0], o[1]))[2]
-
-
-def _wall_top_under(robot: Robot, rect) -> float:
-    """The box rim's height when ``rect`` overlaps the box's outline, the table's height otherwise."""
-    box, table = robot.world.scene.box, robot.world.scene.table
-    if rects_overlap(rect, (box.centre, box.outer_size, 0.0)):
-        return table.height + box.height
-    return table.height
 
 
 class Lift(Skill):
@@ -466,46 +457,6 @@ def plan_drop(robot: Robot, hand: str, q0: np.ndarray, start: np.ndarray, grip: 
         if answer.reachable:
             return target, path, answer
     return None
-
-
-#: Points along a carry at which the obstacles under it are checked.
-CARRY_SAMPLES = 6
-
-
-def _obstacle_tops(robot: Robot, start: np.ndarray, end: np.ndarray, exclude: str) -> np.ndarray:
-    """The highest top the camera sees near each of :data:`CARRY_SAMPLES` points from ``start`` to ``end``
-    (and the box rim everywhere)."""
-    box, table = robot.world.scene.box, robot.world.scene.table
-    rim = table.height + box.height
-    return np.array([max(rim, robot.obstacle_top(start + f * (end - start), exclude=exclude, radius=CARRY_CORRIDOR))
-                     for f in np.linspace(0.0, 1.0, CARRY_SAMPLES)])
-
-
-def clear_height(robot: Robot, start: np.ndarray, end: np.ndarray, depth: float, exclude: str) -> float:
-    """The grip-site height at which what hangs ``depth`` below it clears everything the camera sees near
-    the straight line from ``start`` to ``end`` (and the box rim), by :data:`robot_sim.grasp.LIFT_CLEARANCE`."""
-    return float(_obstacle_tops(robot, start, end, exclude).max()) + grasping.LIFT_CLEARANCE + depth
-
-
-def carry_path(robot: Robot, start: np.ndarray, end: np.ndarray, depth: float, exclude: str) -> list[np.ndarray]:
-    """Via-points from ``start`` to ``end`` for what hangs ``depth`` below the grip site: up to
-    :func:`clear_height` (when below it), across to above ``end`` (a straight line between two points at or
-    above that height stays above it), then down to ``end``.
-
-    When the straight line from ``start`` to above ``end`` already clears what lies under each point of it,
-    the rise is left out: a hand that starts high (the park posture beside the torso) goes there directly
-    instead of first climbing to where it may not reach."""
-    tops = _obstacle_tops(robot, start, end, exclude) + grasping.LIFT_CLEARANCE + depth
-    z = max(end[2], float(tops.max()))
-    above_end = np.array([end[0], end[1], z])
-    path = []
-    line = start[2] + np.linspace(0.0, 1.0, CARRY_SAMPLES) * (z - start[2])
-    if z > start[2] + 1e-3 and not np.all(line >= tops):
-        path.append(np.array([start[0], start[1], z]))
-    path.append(above_end)
-    if z > end[2] + 1e-3:
-        path.append(end.copy())
-    return path
 
 
 class Drop(Skill):

@@ -1,0 +1,70 @@
+"""Collision-clearing motion of the hand: via-points above what the camera sees near the way.
+
+Task-neutral helpers of the skills (:mod:`robot_sim.skills`, :mod:`robot_sim.place`) and of whoever plans
+for them (arm choice, workspace claims): how high a hand, with what hangs below its grip site, must pass
+over the straight line between two points, and the via-points of such a carry. Besides the objects the camera
+sees, the hand clears the scene's fixture on the table (the static outline and top that the scene
+describes, :func:`fixture_outline`), everywhere along a carry.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robot_sim import grasp as grasping
+from robot_sim.geometry import rects_overlap
+from robot_sim.robot import Robot
+
+#: Horizontal distance (m) from the carry's straight line within which objects count as obstacles.
+CARRY_CORRIDOR = 0.15
+#: Points along a carry at which the obstacles under it are checked.
+CARRY_SAMPLES = 6
+
+
+def fixture_outline(robot: Robot) -> tuple[tuple, float]:
+    """The scene's fixture on the table: its outline (``((x, y), (sx, sy), yaw)``) and its top (z)."""
+    fixture, table = robot.world.scene.box, robot.world.scene.table
+    return (fixture.centre, fixture.outer_size, 0.0), table.height + fixture.height
+
+
+def fixture_top_under(robot: Robot, rect) -> float:
+    """The fixture's top when ``rect`` overlaps its outline, the table's height otherwise."""
+    outline, top = fixture_outline(robot)
+    if rects_overlap(rect, outline):
+        return top
+    return robot.world.scene.table.height
+
+
+def _obstacle_tops(robot: Robot, start: np.ndarray, end: np.ndarray, exclude: str) -> np.ndarray:
+    """The highest top the camera sees near each of :data:`CARRY_SAMPLES` points from ``start`` to ``end``
+    (and the fixture's top everywhere)."""
+    _, rim = fixture_outline(robot)
+    return np.array([max(rim, robot.obstacle_top(start + f * (end - start), exclude=exclude, radius=CARRY_CORRIDOR))
+                     for f in np.linspace(0.0, 1.0, CARRY_SAMPLES)])
+
+
+def clear_height(robot: Robot, start: np.ndarray, end: np.ndarray, depth: float, exclude: str) -> float:
+    """The grip-site height at which what hangs ``depth`` below it clears everything the camera sees near
+    the straight line from ``start`` to ``end`` (and the fixture), by :data:`robot_sim.grasp.LIFT_CLEARANCE`."""
+    return float(_obstacle_tops(robot, start, end, exclude).max()) + grasping.LIFT_CLEARANCE + depth
+
+
+def carry_path(robot: Robot, start: np.ndarray, end: np.ndarray, depth: float, exclude: str) -> list[np.ndarray]:
+    """Via-points from ``start`` to ``end`` for what hangs ``depth`` below the grip site: up to
+    :func:`clear_height` (when below it), across to above ``end`` (a straight line between two points at or
+    above that height stays above it), then down to ``end``.
+
+    When the straight line from ``start`` to above ``end`` already clears what lies under each point of it,
+    the rise is left out: a hand that starts high (the park posture beside the torso) goes there directly
+    instead of first climbing to where it may not reach."""
+    tops = _obstacle_tops(robot, start, end, exclude) + grasping.LIFT_CLEARANCE + depth
+    z = max(end[2], float(tops.max()))
+    above_end = np.array([end[0], end[1], z])
+    path = []
+    line = start[2] + np.linspace(0.0, 1.0, CARRY_SAMPLES) * (z - start[2])
+    if z > start[2] + 1e-3 and not np.all(line >= tops):
+        path.append(np.array([start[0], start[1], z]))
+    path.append(above_end)
+    if z > end[2] + 1e-3:
+        path.append(end.copy())
+    return path
