@@ -7,7 +7,6 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from robot_sim import container
 from robot_sim.arm import SIDES
 from robot_sim.control import ArmController
 from robot_sim.geometry import rects_overlap
@@ -107,24 +106,6 @@ class Robot:
             return self.camera.observe(self.data, name)
         except KeyError:
             return Observation(name, 0.0, False)
-
-    def in_box(self, name: str, released: tuple[np.ndarray, float, np.ndarray, str] | None = None) -> bool:
-        """Whether ``name`` rests in the box, as the robot knows it: its footprint as the camera sees it (or,
-        when the box walls hide it, as it was ``released``: centre, yaw, size, shape), and contacts with the
-        box bottom or with what it dropped there (:mod:`robot_sim.container`)."""
-        obs = self.look(name)
-        if obs.visible:
-            centre, rot, size, shape = obs.position, obs.rotation, obs.size, obs.shape
-        elif released is not None:
-            centre, yaw, size, shape = released
-            c, s = np.cos(yaw), np.sin(yaw)
-            rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        else:
-            return False
-        box = self.world.scene.box
-        inside = {n: True for n in self.dropped if n != name}
-        inside[name] = container.within_walls(box, container.footprint(np.asarray(centre), rot, np.asarray(size), shape))
-        return name in container.resting(self.model, self.data, box, inside)
 
     def mass_of(self, name: str) -> float:
         """The mass (kg) of object ``name`` from the robot's object models (what a pose estimator matches the

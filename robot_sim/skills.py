@@ -1,4 +1,5 @@
-"""Skills as non-blocking state machines: ``locate``, ``lift`` and ``drop`` into the box.
+"""Skills as non-blocking state machines: the :class:`Skill` machinery, ``locate`` and ``lift``
+(``place`` at a pose: :mod:`robot_sim.place`).
 
 The caller owns the clock: it calls :meth:`Skill.step` once per control tick (the skill decides and sets the
 arm's targets) and then :meth:`robot_sim.robot.Robot.tick` (IK, servos, physics). A skill ends in SUCCESS or in
@@ -9,22 +10,18 @@ holds and what lies on top from contacts. A skill that cannot see its object kee
 :data:`LOOK_TIME` simulated seconds before it fails ``not visible``, as a real robot would look for a
 moment before giving up (so that retries are spread in simulated time, not stacked on one instant).
 Grasp poses come from the object's geometry (:mod:`robot_sim.grasp`); every move is checked with the same
-IK reachability as arm choice (:mod:`robot_sim.reach`) before the arm moves.
+IK reachability as arm choice (:mod:`robot_sim.reach`) before the arm moves; moves that carry the hand over
+what lies on the way go through the via-points of :mod:`robot_sim.carry`.
 """
 
 from __future__ import annotations
 
 import enum
-import math
-import typing
-from dataclasses import dataclass
 
 import numpy as np
 
 from robot_sim import grasp as grasping
-from robot_sim.arm import MAX_OPENING
 from robot_sim.carry import carry_path, fixture_top_under
-from robot_sim.control import top_down
 from robot_sim.perception import Observation
 from robot_sim.reach import reach
 from robot_sim.reasons import (  # noqa: F401  (the vocabulary, re-exported for skill users)
@@ -40,31 +37,10 @@ from robot_sim.reasons import (  # noqa: F401  (the vocabulary, re-exported for 
     blocked,
 )
 from robot_sim.robot import Grasp, Robot
-from robot_sim.geometry import rects_overlap
 
 #: Opening (m) beyond the object's width while approaching.
 OPEN_MARGIN = grasping.OPEN_MARGIN
 APPROACH_HEIGHT = grasping.APPROACH_HEIGHT
-#: The palm clears the box rim by this much (m) at the release; the object's bottom is released at least
-#: this far above the pile below it; the fingers open this much (m) wider than the object to let it go.
-RIM_CLEARANCE = 0.01
-RELEASE_GAP = 0.005
-RELEASE_OPENING = 0.02
-#: Grid step (m) of the drop spots in the box; the least gap between a dropped object and a wall, and
-#: between dropped objects side by side.
-SPOT_STEP = 0.01
-SPOT_MARGIN = 0.025
-SPOT_GAP = 0.02
-#: An object put on what was dropped before needs this share of its footprint on tops level (within
-#: :data:`PILE_LEVEL`, m) with the highest one under it.
-MIN_SUPPORT, PILE_LEVEL = 0.6, 0.01
-#: A spot where the palm, clearing what lies beside it, would release the object this much (m) higher than
-#: the rim and the pile under it allow is not used.
-MAX_EXTRA_FALL = 0.03
-#: How many places in the box a drop tries (best first, this far apart, m) before it fails ``unreachable``.
-DROP_CANDIDATES, SPOT_SPREAD = 24, 0.04
-#: A carry that stalls short of its place aims again at another place this many times before it fails.
-REAIMS = 2
 #: Within this distance (m) of the end of a move the arm counts as arrived, horizontally and vertically;
 #: a grasp ends within :data:`GRASP_Z_TOLERANCE` in height (the pads of a thin object's grasp are a few
 #: millimetres above the table); a via-point counts as passed within :data:`VIA_TOLERANCE`.
@@ -77,19 +53,14 @@ VIA_TOLERANCE = 0.025
 #: do not both touch the object within :data:`CLOSE_MAX_TIME` (s) after.
 CLOSE_SPEED = 0.3
 CLOSE_MAX_TIME = 0.5
-RELEASE_TIME = 0.4
 #: Simulated seconds a skill keeps looking for an object it cannot see before it fails ``not visible``.
 LOOK_TIME = 0.5
 #: The whole skill fails with ``timeout`` after this many simulated seconds.
 LIFT_TIMEOUT = 10.0
-DROP_TIMEOUT = 10.0
 #: A move whose reference has ended but whose arm stays short of it this long (s) fails ``unreachable``.
 STALL_TIME = 0.6
 #: Speeds (m/s) of the carry and of the last, lowering move before a release.
 SPEED_CARRY, SPEED_LOWER = 0.35, 0.15
-#: A put-down (recovery) releases the object this far (m) above where it was lifted from; it has this long (s).
-PUT_DOWN_CLEARANCE = 0.004
-RECOVERY_TIMEOUT = 8.0
 
 
 class Status(enum.Enum):
@@ -362,238 +333,6 @@ class Lift(Skill):
                 return
             self.robot.held[self.hand] = self.grip
             self._succeed()
-
-
-@dataclass(frozen=True)
-class DropTarget:
-    """Where a held object goes in the box: ``footprint`` (centre xy, half extents xy, top z when it lies
-    there), the grip-site position of the ``release`` and the gripper ``yaw`` there."""
-
-    footprint: tuple[np.ndarray, np.ndarray, float]
-    release: np.ndarray
-    yaw: float
-
-
-Footprint = tuple[np.ndarray, np.ndarray, float]
-
-
-def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DROP_CANDIDATES,
-                 taken: typing.Sequence[Footprint] = (), hand: str | None = None) -> list[DropTarget]:
-    """The best places to release a held object in the box, best first, at least :data:`SPOT_SPREAD` apart,
-    none overlapping the footprints ``taken`` (promised to another drop: nothing lies there yet to put this
-    one on, and that drop will need the room).
-
-    The gripper turns by the least angle that aligns the object with the box's walls. A place is a point
-    of a grid of :data:`SPOT_STEP` inside the walls (keeping :data:`SPOT_MARGIN` from them); lower is
-    better (the box bottom while there is room, else the lowest of what was dropped before), then nearer
-    to the box's corner closest to the shoulder of ``hand`` (None: to the robot), so that the box fills
-    from the corner the arm reaches best.
-    """
-    box, table = robot.world.scene.box, robot.world.scene.table
-    centre = np.asarray(box.centre)
-    half = np.array(grip.size[:2]) / 2
-    yaw = gripper_yaw
-    if grip.shape != "cylinder":
-        options = []
-        for k in range(4):  # object yaw k * 90 deg; the gripper is symmetric, so half turns are free
-            g = k * math.pi / 2 - grip.yaw_offset
-            turn = (g - gripper_yaw + math.pi / 2) % math.pi - math.pi / 2
-            options.append((abs(turn), k % 2, gripper_yaw + turn))
-        _, odd, yaw = min(options)
-        half = half[::-1] if odd else half
-    room = np.maximum(np.asarray(box.inner_size) / 2 - half - SPOT_MARGIN, 0.0)
-    corners = [centre + np.array([sx, sy]) * room for sx in (-1, 1) for sy in (-1, 1)]
-    base = np.asarray(robot.world.scene.robot.base) if hand is None else robot.data.xpos[robot.world.body(hand[0] + "_shoulder")][:2]
-    corner = min(corners, key=lambda c: float(np.linalg.norm(c - base)))
-    axes = [np.linspace(-r, r, max(1, int(2 * r / SPOT_STEP) + 1)) for r in room]
-    floor0 = table.height + box.wall
-    ranked = []
-    for dx in axes[0]:
-        for dy in axes[1]:
-            c = centre + [dx, dy]
-            if any(np.all(np.abs(c - tc) < half + SPOT_GAP / 2 + th) for tc, th, _ in taken):
-                continue
-            under = [(top, np.prod(np.clip(np.minimum(pc + ph, c + half) - np.maximum(pc - ph, c - half), 0, None)))
-                     for pc, ph, top in robot.placed]
-            under = [(top, area) for top, area in under if area > 0]
-            floor = max((top for top, _ in under), default=floor0)
-            if under and sum(a for t, a in under if t > floor - PILE_LEVEL) < MIN_SUPPORT * np.prod(2 * half):
-                continue  # it would lie on an edge and tip over
-            ranked.append(((round(floor, 2), float(np.linalg.norm(c - corner))), c, floor))
-    ranked.sort(key=lambda r: r[0])
-    # the palm, long across the grip, reaches over what lies in the box beside the spot: it must clear it
-    tops = [((pc[0], pc[1]), (2 * ph[0], 2 * ph[1]), 0.0, top) for pc, ph, top in robot.placed]
-    rim_release = table.height + box.height + RIM_CLEARANCE - grasping.PALM_ABOVE_SITE
-    targets: list[DropTarget] = []
-    for _, spot, floor in ranked:
-        if any(np.linalg.norm(spot - t.release[:2]) < SPOT_SPREAD for t in targets):
-            continue
-        palm = grasping.palm_rectangle(spot, yaw)
-        beside = max((top for c, sz, r, top in tops if rects_overlap(palm, (c, sz, r))), default=-math.inf)
-        # the fingers go down into the box as far as the palm clears the rim and what lies beside the spot,
-        # and no further than the pile under it
-        release_z = max(floor + RELEASE_GAP + grip.depth, rim_release)
-        palm_z = beside + RIM_CLEARANCE - grasping.PALM_ABOVE_SITE
-        if palm_z > release_z + MAX_EXTRA_FALL:
-            continue  # released that high above the pile it would fall too far and might tip over
-        release_z = max(release_z, palm_z)
-        targets.append(DropTarget((spot, half + SPOT_GAP / 2, release_z - grip.depth + grip.height), np.array([spot[0], spot[1], release_z]), float(yaw)))
-        if len(targets) == count:
-            break
-    return targets
-
-
-def plan_drop(robot: Robot, hand: str, q0: np.ndarray, start: np.ndarray, grip: Grasp, gripper_yaw: float,
-              taken: typing.Sequence[Footprint] = (), tried: typing.Sequence[np.ndarray] = ()):
-    """The first of :func:`drop_targets` (none on ``taken``) that the arm reaches from posture ``q0``
-    (grip site at ``start``), not within :data:`SPOT_SPREAD` of a release position ``tried`` before, with
-    its via-points and the reach; None when it reaches none."""
-    arm = robot.arms[hand]
-    for target in drop_targets(robot, grip, gripper_yaw, taken=taken, hand=hand):
-        if any(np.linalg.norm(target.release[:2] - t[:2]) < SPOT_SPREAD for t in tried):
-            continue
-        path = carry_path(robot, start, target.release, grip.depth, grip.object)
-        answer = reach(robot.model, arm.scratch, arm.arm, [(p, top_down(target.yaw)) for p in path], q0)
-        if answer.reachable:
-            return target, path, answer
-    return None
-
-
-class Drop(Skill):
-    """Carry a held object over the box, release it and retreat to the ready pose.
-
-    Args:
-        robot: the robot.
-        name: the object; it must be held (by ``hand`` when given).
-        hand: the holding hand, or None to use whichever holds ``name``.
-        taken: footprints in the box promised to another drop (the other arm's), not to be used.
-
-    The carry goes through via-points above what lies between the object and the box. A carry that stalls
-    short of its place aims again, from where the arm is, at the best place not tried yet (up to
-    :data:`REAIMS` times). When the drop fails with the object still held (``unreachable``, ``timeout``),
-    the skill first puts it back where it was lifted from and opens the hand, then fails with that first
-    cause: the arm is free.
-
-    Once started it knows ``footprint`` (where in the box it puts the object), ``path`` (via-points) and
-    ``release``.
-    """
-
-    timeout = DROP_TIMEOUT
-
-    def __init__(self, robot: Robot, name: str, hand: str | None = None, taken: typing.Sequence[Footprint] = ()):
-        super().__init__(robot, name, hand)
-        self.taken, self.tried = list(taken), []
-
-    def _start(self) -> None:
-        holder = self.robot.holder(self.object)
-        if holder is None or (self.hand is not None and holder != self.hand):
-            self._fail(NOT_HELD)
-            return
-        self.hand = holder
-        arm = self.robot.arms[self.hand]
-        if not self.robot.holding(self.hand, self.object):
-            self._lost()
-            return
-        self.grip = self.robot.held[self.hand]
-        self.rot = arm.commanded_pose()[1]
-        if not self._aim():
-            self._halt(UNREACHABLE)
-
-    def _aim(self) -> bool:
-        """Start the carry from the commanded posture to the best reachable place not tried yet; False when
-        the arm reaches none."""
-        arm = self.robot.arms[self.hand]
-        pos, rot = arm.commanded_pose()
-        planned = plan_drop(self.robot, self.hand, arm.q, pos, self.grip, math.atan2(-rot[0, 1], rot[1, 1]), self.taken, self.tried)
-        if planned is None:
-            return False
-        target, self.path, _ = planned
-        self.tried.append(target.release)
-        self.footprint, self.release, self.yaw = target.footprint, target.release, target.yaw
-        self.rot = top_down(self.yaw)
-        self._go("carry", self.path, "lower", last_speed=SPEED_LOWER)
-        return True
-
-    def _lost(self) -> None:
-        self.robot.held.pop(self.hand, None)
-        self.robot.arms[self.hand].set_opening(MAX_OPENING)
-        self._fail(SLIPPED)
-
-    def _moving_ok(self) -> bool:
-        if self.robot.holder(self.object) == self.hand and not self.robot.holding(self.hand, self.object):
-            self._lost()
-            return False
-        return True
-
-    def _lower(self) -> None:
-        self.robot.arms[self.hand].set_opening(self.grip.width + RELEASE_OPENING)  # not against the box walls
-        self.robot.arms[self.hand].payload = 0.0
-        self.robot.held.pop(self.hand)
-        self._enter("release")
-
-    def _release(self) -> None:
-        if self._in_phase() >= RELEASE_TIME:
-            pos, _ = self.robot.arms[self.hand].commanded_pose()
-            self.robot.arms[self.hand].move_to(pos + [0, 0, APPROACH_HEIGHT], self.rot)
-            self._enter("retreat")
-
-    def _retreat(self) -> None:
-        if not self.robot.arms[self.hand].move_done():
-            return
-        arm = self.robot.arms[self.hand]
-        park, rot = arm.pose_of(arm.arm.park)
-        pos, _ = arm.commanded_pose()
-        self.robot.send_home(self.hand, carry_path(self.robot, pos, park, grasping.PAD_TIP_BELOW_SITE, ""), rot)
-        if self.cause:
-            self._fail(self.cause)
-            return
-        bottom = self.release[2] - self.grip.depth
-        released = (np.array([*self.release[:2], bottom + self.grip.height / 2]), self.yaw + self.grip.yaw_offset, np.array(self.grip.size), self.grip.shape)
-        if not self.robot.in_box(self.object, released):
-            self._fail(MISSED_BOX)
-            return
-        self.robot.dropped.append(self.object)
-        self.robot.placed.append(self.footprint)
-        self._succeed()
-
-    # -- recovery -----------------------------------------------------------------------------------
-
-    cause = ""
-
-    def _halt(self, reason: str) -> None:
-        """A carry that stalls aims at another place; a failure while the object is held puts it back first
-        (unless halted from outside); when putting it back fails too, the hand lets it go where it is, so
-        that the arm is free."""
-        if reason == UNREACHABLE and self.phase == "carry" and not self.cause and len(self.tried) <= REAIMS \
-                and self.robot.holder(self.object) == self.hand:
-            self.robot.arms[self.hand].stop()
-            self._route = []
-            if self._aim():
-                return
-        if self.cause and self.robot.holder(self.object) == self.hand:
-            self.robot.held.pop(self.hand)
-            self.robot.arms[self.hand].set_opening(self.grip.width + RELEASE_OPENING)
-            super()._halt(self.cause)
-            return
-        if reason == CANCELLED or self.cause or self.hand is None or self.robot.holder(self.object) != self.hand:
-            super()._halt(self.cause or reason)
-            return
-        self.cause = reason
-        self.timeout = self._in_total() + RECOVERY_TIMEOUT
-        arm = self.robot.arms[self.hand]
-        arm.stop()
-        pos, _ = arm.commanded_pose()
-        back = self.grip.origin + [0, 0, PUT_DOWN_CLEARANCE]
-        path = carry_path(self.robot, pos, back, self.grip.depth, self.object)
-        if not self._reachable(*[(p, self.rot) for p in path]):
-            # cannot put it back: straight down onto the table where it is, or released where it is
-            table = self.robot.world.scene.table.height
-            down = np.array([pos[0], pos[1], table + self.grip.depth + PUT_DOWN_CLEARANCE])
-            path = [down] if self._reachable((down, self.rot)) else [pos]
-        self._go("put back", path, "lower", last_speed=SPEED_LOWER)
-
-    def _in_total(self) -> float:
-        return self.robot.time - (self.started if self.started is not None else self.robot.time)
 
 
 def run(robot: Robot, skill: Skill, max_time: float = 30.0) -> Status:

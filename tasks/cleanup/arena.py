@@ -3,6 +3,7 @@
 The box is the clean-up task's fixture, not the robot's: :func:`add_box` builds it into the world's MjSpec
 (a bottom and four walls, static, colliding as fixtures do; see :mod:`robot_sim.arena`) from the scene's
 ``box``, and :func:`cleanup_world` is the clean-up world: ``robot_sim.world.World`` with that box.
+:func:`in_box` is the drop's judgement of whether an object rests in it, as the robot knows it.
 """
 
 from __future__ import annotations
@@ -10,8 +11,11 @@ from __future__ import annotations
 import typing
 
 import mujoco
+import numpy as np
 
+from robot_sim import container
 from robot_sim.arena import add_static_box
+from robot_sim.robot import Robot
 from robot_sim.scene import Scene
 from robot_sim.world import World
 
@@ -35,3 +39,22 @@ def cleanup_world(scene: Scene, settle: float = 0.3, on_step: typing.Iterable[ty
     """The clean-up world of ``scene``: the robot, the table arena, the box and the objects (see
     :class:`robot_sim.world.World` for ``settle`` and ``on_step``)."""
     return World(scene, settle=settle, on_step=on_step, fixtures=(add_box,))
+
+
+def in_box(robot: Robot, name: str, released: tuple[np.ndarray, float, np.ndarray, str] | None = None) -> bool:
+    """Whether ``name`` rests in the box, as the robot knows it: its footprint as the camera sees it (or,
+    when the box walls hide it, as it was ``released``: centre, yaw, size, shape), and contacts with the
+    box bottom or with what it dropped there (:mod:`robot_sim.container`)."""
+    obs = robot.look(name)
+    if obs.visible:
+        centre, rot, size, shape = obs.position, obs.rotation, obs.size, obs.shape
+    elif released is not None:
+        centre, yaw, size, shape = released
+        c, s = np.cos(yaw), np.sin(yaw)
+        rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    else:
+        return False
+    box = robot.world.scene.box
+    inside = {n: True for n in robot.dropped if n != name}
+    inside[name] = container.within_walls(box, container.footprint(np.asarray(centre), rot, np.asarray(size), shape))
+    return name in container.resting(robot.model, robot.data, box, inside)

@@ -13,7 +13,8 @@ threads of a bimanual subtask), a behaviour asks it for the postures its skill w
 creates the skill, and waits (RUNNING, ``waiting for the left arm``) until they keep clear of the other arm.
 
 The library's verbs: ``lift`` (grasp from above and raise), ``hold`` (the same grasp, held where it was
-raised until the thread's next action: the holding hand of a bimanual subtask) and ``drop`` (into the box).
+raised until the thread's next action: the holding hand of a bimanual subtask) and ``drop`` (into the box:
+:class:`tasks.cleanup.drop.Drop`).
 
 Arms are chosen at run time (:class:`ArmChooser`, given to each thread's :class:`bt_nodes.HandSlot` as its
 ``rank``): when a thread starts, each arm is asked whether its IK reaches the grasp (approach, grasp, lift)
@@ -36,8 +37,10 @@ from bt_nodes import ArmChoice, HandSlot, TreeBuildError
 from robot_sim import grasp as grasping
 from robot_sim import reasons
 from robot_sim import skills as sim_skills
+from robot_sim.carry import carry_path
 from robot_sim.reach import reach
 from robot_sim.robot import Robot
+from tasks.cleanup.drop import Drop, Footprint, plan_drop
 from tasks.cleanup.workspace import Workspaces
 from ttm.action import Action
 
@@ -106,8 +109,8 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
 
     def _make(self) -> sim_skills.Skill:
         """The skill; a drop keeps off the place in the box that the other arm's pending drop reserved."""
-        if self.make is sim_skills.Drop and self.workspaces is not None and self.side is not None:
-            return sim_skills.Drop(self.robot, self.obj, self.side, taken=self.workspaces.taken(self.side))
+        if self.make is Drop and self.workspaces is not None and self.side is not None:
+            return Drop(self.robot, self.obj, self.side, taken=self.workspaces.taken(self.side))
         return self.make(self.robot, self.obj, self.side)
 
     @property
@@ -150,7 +153,7 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
         if fresh or self._plan is None or now - self._plan[-1] >= REPLAN:
             self._plan = (*self._route(ws, side), now)
         postures, pending, held, spot, _ = self._plan
-        carry = self.make is sim_skills.Drop
+        carry = self.make is Drop
         if not carry and postures and spot is None and self.drops() and ws.taken(side):
             # its drop finds no place but the one the other arm's drop reserved: wait until that one is done
             self._waiting = f"waiting for the {self._other} arm's drop"
@@ -159,11 +162,11 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
         self._next_check = now + RECHECK
         return self._waiting
 
-    def _route(self, ws: Workspaces, side: str) -> tuple[list, list, str | None, sim_skills.Footprint | None]:
+    def _route(self, ws: Workspaces, side: str) -> tuple[list, list, str | None, Footprint | None]:
         """(postures of the skill, of the drop that follows, the object moving with the hand, the place in the
         box that drop aims at)."""
         robot = self.robot
-        if self.make is sim_skills.Drop:
+        if self.make is Drop:
             grip = robot.held.get(side)
             if grip is None or grip.object != self.obj:
                 return [], [], None, None  # it fails ``not held`` without moving
@@ -223,14 +226,14 @@ class ArmChooser:
         for side in candidates:
             arm = robot.arms[side]
             start, _ = arm.commanded_pose()
-            path = sim_skills.carry_path(robot, start, plan.pregrasp, grasping.PAD_TIP_BELOW_SITE, obj) + [plan.grasp, plan.lifted]
+            path = carry_path(robot, start, plan.pregrasp, grasping.PAD_TIP_BELOW_SITE, obj) + [plan.grasp, plan.lifted]
             pick = reach(robot.model, arm.scratch, arm.arm, [(p, plan.rot) for p in path], arm.q)
             if not pick.reachable:
                 continue
             cost = pick.cost
             if drops:
                 grip = sim_skills.Grasp(obj, plan.depth, plan.height, plan.grasp, tuple(obs.size), obs.shape, float(obs.yaw - plan.yaw), plan.width)
-                planned = sim_skills.plan_drop(robot, side, pick.q, plan.lifted, grip, plan.yaw)
+                planned = plan_drop(robot, side, pick.q, plan.lifted, grip, plan.yaw)
                 if planned is None:
                     continue
                 cost += planned[2].cost
@@ -243,7 +246,7 @@ class ArmChooser:
         """Remember an arm that could not reach ``obj``; forget all of that once something was dropped."""
         if skill.reason == reasons.UNREACHABLE and skill.hand is not None:
             self.failed.setdefault(obj, set()).add(skill.hand)
-        elif isinstance(skill, sim_skills.Drop) and skill.status is sim_skills.Status.SUCCESS:
+        elif isinstance(skill, Drop) and skill.status is sim_skills.Status.SUCCESS:
             self.failed.clear()
 
 
@@ -266,11 +269,11 @@ def skill_library(robot: Robot, events: list[SkillEvent], workspaces: Workspaces
             if ranks and hand is not None:
                 # the thread's later actions are built after this one: ask at run time whether it drops
                 hand.rank = lambda arms, slot=hand, o=obj: chooser.rank(o, slot_drops(slot, o), arms)
-            if make is sim_skills.Drop and hand is not None:
+            if make is Drop and hand is not None:
                 drops.setdefault(id(hand), set()).add(obj)
             return SkillBehaviour(action, robot, make, obj, hand, events, chooser, workspaces,
                                   drops=lambda slot=hand, o=obj: slot is not None and slot_drops(slot, o))
 
         return build
 
-    return {"lift": factory(sim_skills.Lift, True), "hold": factory(sim_skills.Lift, True), "drop": factory(sim_skills.Drop, False)}
+    return {"lift": factory(sim_skills.Lift, True), "hold": factory(sim_skills.Lift, True), "drop": factory(Drop, False)}

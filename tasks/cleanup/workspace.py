@@ -35,6 +35,7 @@ from robot_sim import skills as sim_skills
 from robot_sim.arm import SIDES
 from robot_sim.control import top_down
 from robot_sim.robot import Grasp, Robot
+from tasks.cleanup.drop import Footprint, plan_drop
 
 #: Least distance (m) between the two arms (and what they hold) at every claimed posture.
 CLEARANCE = 0.04
@@ -57,7 +58,7 @@ class _Arm:
     claim: list[np.ndarray] = dataclasses.field(default_factory=list)
     pending: list[np.ndarray] = dataclasses.field(default_factory=list)
     route: list[np.ndarray] = dataclasses.field(default_factory=list)
-    spot: sim_skills.Footprint | None = None
+    spot: Footprint | None = None
     busy: bool = False  # a skill of this arm runs
     yielding: bool = False  # sent out of the other arm's way while idle
 
@@ -117,11 +118,11 @@ class Workspaces:
         return postures, plan.lifted, grip, plan.yaw
 
     def drop_route(self, side: str, q0: np.ndarray, start: np.ndarray, grip: Grasp, yaw: float
-                   ) -> tuple[list[np.ndarray], sim_skills.Footprint] | None:
+                   ) -> tuple[list[np.ndarray], Footprint] | None:
         """The postures of a drop from posture ``q0`` (grip site at ``start``): the carry to the first reachable
         place in the box not :meth:`taken` by the other arm, the retreat up and the way to the park posture;
         with the footprint of that place."""
-        planned = sim_skills.plan_drop(self.robot, side, q0, start, grip, yaw, self.taken(side))
+        planned = plan_drop(self.robot, side, q0, start, grip, yaw, self.taken(side))
         if planned is None:
             return None
         target, path, _ = planned
@@ -133,7 +134,7 @@ class Workspaces:
         park = self.robot.arms[side].arm.park
         return carry + [carry[-1] + (park - carry[-1]) * k / BETWEEN for k in range(1, BETWEEN + 1)], target.footprint
 
-    def taken(self, side: str) -> list[sim_skills.Footprint]:
+    def taken(self, side: str) -> list[Footprint]:
         """The place in the box that the other arm's pending drop reserved (none when it has none)."""
         spot = self.arms[SIDES[1 - SIDES.index(side)]].spot
         return [spot] if spot is not None else []
@@ -141,7 +142,7 @@ class Workspaces:
     # -- claims ----------------------------------------------------------------------------------
 
     def request(self, side: str, postures: typing.Sequence[np.ndarray], pending: typing.Sequence[np.ndarray] = (),
-                held: str | None = None, carry: bool = False, spot: sim_skills.Footprint | None = None) -> str | None:
+                held: str | None = None, carry: bool = False, spot: Footprint | None = None) -> str | None:
         """Claim ``postures`` for a skill of ``side`` (and its thread's ``pending`` drop, aiming at ``spot`` in
         the box): None when granted, else why it waits. A lift keeps clear of the other arm's pending drop
         too; a ``carry`` (the drop of an object already held) does not: the other arm's drop, if it has one,

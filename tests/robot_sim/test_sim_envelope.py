@@ -9,6 +9,7 @@ from robot_sim.robot import Robot
 from robot_sim.scene import scene_from_dict
 from robot_sim.skills import Status
 from tasks.cleanup.arena import cleanup_world
+from tasks.cleanup.drop import Drop
 
 BOX = {"centre": [0.36, -0.42], "inner_size": [0.36, 0.22], "height": 0.12}
 
@@ -39,7 +40,7 @@ def test_objects_in_the_envelope_are_lifted_and_dropped_into_the_box(obj, pose):
     lift = skills.Lift(robot, "item")
     assert skills.run(robot, lift) is Status.SUCCESS, lift.reason
     assert robot.world.position("item")[2] > start[2] + 0.02 and not robot.supported("item")
-    drop = skills.Drop(robot, "item")
+    drop = Drop(robot, "item")
     assert skills.run(robot, drop) is Status.SUCCESS, drop.reason
     for _ in range(25):
         robot.tick()

@@ -4,6 +4,7 @@ import numpy as np
 
 from robot_sim import skills
 from robot_sim.perception import MIN_VISIBLE_FRACTION
+from tasks.cleanup.drop import Drop
 
 
 def test_cereal_bars_are_hidden_by_the_milk_and_seen_once_it_is_in_the_box(robot):
@@ -13,7 +14,7 @@ def test_cereal_bars_are_hidden_by_the_milk_and_seen_once_it_is_in_the_box(robot
     assert robot.look("soy_milk").visible and robot.look("rusk").visible
 
     assert skills.run(robot, skills.Lift(robot, "soy_milk")) is skills.Status.SUCCESS
-    assert skills.run(robot, skills.Drop(robot, "soy_milk")) is skills.Status.SUCCESS
+    assert skills.run(robot, Drop(robot, "soy_milk")) is skills.Status.SUCCESS
     assert robot.world.in_box("soy_milk")
 
     bars = robot.look("cereal_bars")

@@ -6,6 +6,7 @@ import pytest
 
 from robot_sim import skills
 from robot_sim.skills import Status
+from tasks.cleanup.drop import Drop
 
 
 def test_lifting_the_rusk_under_the_milk_is_blocked_and_moves_nothing(robot):
@@ -27,7 +28,7 @@ def test_lift_holds_by_friction_and_drop_puts_the_milk_in_the_box(robot):
     assert robot.world.position("soy_milk")[2] > start[2] + 0.02  # off the rusk (the carry lifts it further)
     assert robot.held[lift.hand].object == "soy_milk"
 
-    drop = skills.Drop(robot, "soy_milk")
+    drop = Drop(robot, "soy_milk")
     assert skills.run(robot, drop) is Status.SUCCESS
     for _ in range(round(0.5 / robot.tick_period)):  # let it come to rest
         robot.tick()
@@ -40,7 +41,7 @@ def test_lift_holds_by_friction_and_drop_puts_the_milk_in_the_box(robot):
 def test_lift_then_drop_of_a_simulated_second_object_uses_another_spot(robot):
     for name in ("soy_milk", "cereal_bars"):
         assert skills.run(robot, skills.Lift(robot, name)) is Status.SUCCESS
-        assert skills.run(robot, skills.Drop(robot, name)) is Status.SUCCESS
+        assert skills.run(robot, Drop(robot, name)) is Status.SUCCESS
     for _ in range(round(0.5 / robot.tick_period)):  # let it come to rest
         robot.tick()
     assert set(robot.world.objects_in_box()) == {"soy_milk", "cereal_bars"}
@@ -119,7 +120,7 @@ def test_timeout_and_cancel(robot):
 
 
 def test_drop_needs_a_held_object(robot):
-    drop = skills.Drop(robot, "rusk")
+    drop = Drop(robot, "rusk")
     assert skills.run(robot, drop) is Status.FAILURE and drop.reason == "not held"
 
 

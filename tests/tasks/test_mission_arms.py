@@ -16,6 +16,7 @@ from tasks.cleanup.arena import cleanup_world
 from tasks.cleanup.mission import run_mission
 from tests.tasks.mission_demos import lift_drop_demos
 from ttm.demonstration import load_demonstrations
+from tasks.cleanup.drop import DROP_TIMEOUT, Drop
 
 
 def _mirrored(doc: dict) -> dict:
@@ -95,7 +96,7 @@ def test_a_drop_made_impossible_puts_the_object_back_and_frees_the_arm(robot_in_
     assert skills.run(robot, lift) is Status.SUCCESS
     hand = lift.hand
     _move_box(robot, (0.36, 0.45 if hand == "right" else -0.45))  # beyond the holding arm's reach
-    drop = skills.Drop(robot, "soy_milk")
+    drop = Drop(robot, "soy_milk")
     t0 = robot.time
     assert skills.run(robot, drop) is Status.FAILURE
     assert drop.reason == "unreachable"
@@ -104,7 +105,7 @@ def test_a_drop_made_impossible_puts_the_object_back_and_frees_the_arm(robot_in_
     end = robot.world.position("soy_milk")
     assert np.linalg.norm(end[:2] - start[:2]) < 0.02 and abs(end[2] - start[2]) < 0.01  # back on the rusk
     assert robot.held == {} and not any(robot.pads_touching(hand, "soy_milk"))
-    assert robot.time - t0 < skills.DROP_TIMEOUT
+    assert robot.time - t0 < DROP_TIMEOUT
 
 
 def test_recovery_in_a_mission_reports_the_first_cause_never_no_free_hand():

@@ -1,0 +1,173 @@
+"""Dropping into the clean-up box: the places in the box, the piles, and the ``drop`` skill.
+
+The box is the clean-up task's fixture (:mod:`tasks.cleanup.arena`); choosing where in it an object goes is
+the task's business, so it lives here, and the robot's task-neutral :class:`robot_sim.place.Place` does the
+carry, the release, the re-aims and the recovery. :func:`drop_targets` ranks the places in the box
+(lowest first, then nearest the corner the arm reaches best, keeping off footprints promised to another
+drop), :func:`plan_drop` takes the first one the arm reaches, and :class:`Drop` is a ``Place`` whose
+candidates are those places and which succeeds only when the object rests in the box
+(:func:`tasks.cleanup.arena.in_box`), recording where it lies (``Robot.placed``: the piles that later drops
+may go on).
+"""
+
+from __future__ import annotations
+
+import math
+import typing
+from dataclasses import dataclass
+
+import numpy as np
+
+from robot_sim import grasp as grasping
+from robot_sim.geometry import rects_overlap
+from robot_sim.place import PlaceTarget, Place, plan_place
+from robot_sim.reasons import MISSED_BOX
+from robot_sim.robot import Grasp, Robot
+from tasks.cleanup.arena import in_box
+
+#: The palm clears the box rim by this much (m) at the release; the object's bottom is released at least
+#: this far above the pile below it.
+RIM_CLEARANCE = 0.01
+RELEASE_GAP = 0.005
+#: Grid step (m) of the drop spots in the box; the least gap between a dropped object and a wall, and
+#: between dropped objects side by side.
+SPOT_STEP = 0.01
+SPOT_MARGIN = 0.025
+SPOT_GAP = 0.02
+#: An object put on what was dropped before needs this share of its footprint on tops level (within
+#: :data:`PILE_LEVEL`, m) with the highest one under it.
+MIN_SUPPORT, PILE_LEVEL = 0.6, 0.01
+#: A spot where the palm, clearing what lies beside it, would release the object this much (m) higher than
+#: the rim and the pile under it allow is not used.
+MAX_EXTRA_FALL = 0.03
+#: How many places in the box a drop tries (best first, this far apart, m) before it fails ``unreachable``.
+DROP_CANDIDATES, SPOT_SPREAD = 24, 0.04
+#: The whole drop fails with ``timeout`` after this many simulated seconds.
+DROP_TIMEOUT = 10.0
+
+Footprint = tuple[np.ndarray, np.ndarray, float]
+
+
+@dataclass(frozen=True)
+class DropTarget(PlaceTarget):
+    """Where a held object goes in the box: the grip-site position of the ``release``, the gripper ``yaw``
+    there, and the ``footprint`` (centre xy, half extents xy, top z when it lies there)."""
+
+    footprint: Footprint
+
+
+def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DROP_CANDIDATES,
+                 taken: typing.Sequence[Footprint] = (), hand: str | None = None) -> list[DropTarget]:
+    """The best places to release a held object in the box, best first, at least :data:`SPOT_SPREAD` apart,
+    none overlapping the footprints ``taken`` (promised to another drop: nothing lies there yet to put this
+    one on, and that drop will need the room).
+
+    The gripper turns by the least angle that aligns the object with the box's walls. A place is a point
+    of a grid of :data:`SPOT_STEP` inside the walls (keeping :data:`SPOT_MARGIN` from them); lower is
+    better (the box bottom while there is room, else the lowest of what was dropped before), then nearer
+    to the box's corner closest to the shoulder of ``hand`` (None: to the robot), so that the box fills
+    from the corner the arm reaches best.
+    """
+    box, table = robot.world.scene.box, robot.world.scene.table
+    centre = np.asarray(box.centre)
+    half = np.array(grip.size[:2]) / 2
+    yaw = gripper_yaw
+    if grip.shape != "cylinder":
+        options = []
+        for k in range(4):  # object yaw k * 90 deg; the gripper is symmetric, so half turns are free
+            g = k * math.pi / 2 - grip.yaw_offset
+            turn = (g - gripper_yaw + math.pi / 2) % math.pi - math.pi / 2
+            options.append((abs(turn), k % 2, gripper_yaw + turn))
+        _, odd, yaw = min(options)
+        half = half[::-1] if odd else half
+    room = np.maximum(np.asarray(box.inner_size) / 2 - half - SPOT_MARGIN, 0.0)
+    corners = [centre + np.array([sx, sy]) * room for sx in (-1, 1) for sy in (-1, 1)]
+    base = np.asarray(robot.world.scene.robot.base) if hand is None else robot.data.xpos[robot.world.body(hand[0] + "_shoulder")][:2]
+    corner = min(corners, key=lambda c: float(np.linalg.norm(c - base)))
+    axes = [np.linspace(-r, r, max(1, int(2 * r / SPOT_STEP) + 1)) for r in room]
+    floor0 = table.height + box.wall
+    ranked = []
+    for dx in axes[0]:
+        for dy in axes[1]:
+            c = centre + [dx, dy]
+            if any(np.all(np.abs(c - tc) < half + SPOT_GAP / 2 + th) for tc, th, _ in taken):
+                continue
+            under = [(top, np.prod(np.clip(np.minimum(pc + ph, c + half) - np.maximum(pc - ph, c - half), 0, None)))
+                     for pc, ph, top in robot.placed]
+            under = [(top, area) for top, area in under if area > 0]
+            floor = max((top for top, _ in under), default=floor0)
+            if under and sum(a for t, a in under if t > floor - PILE_LEVEL) < MIN_SUPPORT * np.prod(2 * half):
+                continue  # it would lie on an edge and tip over
+            ranked.append(((round(floor, 2), float(np.linalg.norm(c - corner))), c, floor))
+    ranked.sort(key=lambda r: r[0])
+    # the palm, long across the grip, reaches over what lies in the box beside the spot: it must clear it
+    tops = [((pc[0], pc[1]), (2 * ph[0], 2 * ph[1]), 0.0, top) for pc, ph, top in robot.placed]
+    rim_release = table.height + box.height + RIM_CLEARANCE - grasping.PALM_ABOVE_SITE
+    targets: list[DropTarget] = []
+    for _, spot, floor in ranked:
+        if any(np.linalg.norm(spot - t.release[:2]) < SPOT_SPREAD for t in targets):
+            continue
+        palm = grasping.palm_rectangle(spot, yaw)
+        beside = max((top for c, sz, r, top in tops if rects_overlap(palm, (c, sz, r))), default=-math.inf)
+        # the fingers go down into the box as far as the palm clears the rim and what lies beside the spot,
+        # and no further than the pile under it
+        release_z = max(floor + RELEASE_GAP + grip.depth, rim_release)
+        palm_z = beside + RIM_CLEARANCE - grasping.PALM_ABOVE_SITE
+        if palm_z > release_z + MAX_EXTRA_FALL:
+            continue  # released that high above the pile it would fall too far and might tip over
+        release_z = max(release_z, palm_z)
+        targets.append(DropTarget(release=np.array([spot[0], spot[1], release_z]), yaw=float(yaw),
+                                  footprint=(spot, half + SPOT_GAP / 2, release_z - grip.depth + grip.height)))
+        if len(targets) == count:
+            break
+    return targets
+
+
+def plan_drop(robot: Robot, hand: str, q0: np.ndarray, start: np.ndarray, grip: Grasp, gripper_yaw: float,
+              taken: typing.Sequence[Footprint] = (), tried: typing.Sequence[np.ndarray] = ()):
+    """The first of :func:`drop_targets` (none on ``taken``) that the arm reaches from posture ``q0``
+    (grip site at ``start``), not within :data:`SPOT_SPREAD` of a release position ``tried`` before, with
+    its via-points and the reach; None when it reaches none (:func:`robot_sim.place.plan_place`)."""
+    return plan_place(robot, hand, q0, start, grip, drop_targets(robot, grip, gripper_yaw, taken=taken, hand=hand), tried, SPOT_SPREAD)
+
+
+class Drop(Place):
+    """Carry a held object over the box, release it and retreat to the park posture.
+
+    Args:
+        robot: the robot.
+        name: the object; it must be held (by ``hand`` when given).
+        hand: the holding hand, or None to use whichever holds ``name``.
+        taken: footprints in the box promised to another drop (the other arm's), not to be used.
+
+    The places are :func:`drop_targets` (asked again on every re-aim); the carry, the re-aims after a stall
+    and the recovery (put back where it was lifted from, then fail with the first cause) are
+    :class:`robot_sim.place.Place`'s. It fails ``missed the box`` when the released object does not rest
+    in the box.
+
+    Once started it knows ``footprint`` (where in the box it puts the object), ``path`` (via-points) and
+    ``release``.
+    """
+
+    timeout = DROP_TIMEOUT
+    spread = SPOT_SPREAD
+
+    def __init__(self, robot: Robot, name: str, hand: str | None = None, taken: typing.Sequence[Footprint] = ()):
+        super().__init__(robot, name, hand)
+        self.taken = list(taken)
+
+    @property
+    def footprint(self) -> Footprint:
+        return self.target.footprint
+
+    def candidates(self, gripper_yaw: float) -> list[DropTarget]:
+        return drop_targets(self.robot, self.grip, gripper_yaw, taken=self.taken, hand=self.hand)
+
+    def _settled(self) -> str:
+        bottom = self.release[2] - self.grip.depth
+        released = (np.array([*self.release[:2], bottom + self.grip.height / 2]), self.yaw + self.grip.yaw_offset, np.array(self.grip.size), self.grip.shape)
+        if not in_box(self.robot, self.object, released):
+            return MISSED_BOX
+        self.robot.dropped.append(self.object)
+        self.robot.placed.append(self.footprint)
+        return ""
