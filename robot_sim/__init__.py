@@ -5,9 +5,10 @@ building: the table arena attached to the robot, a task's fixtures, free objects
 (the compiled world and its ground truth), :mod:`robot_sim.arm` (model indices of an arm), :mod:`robot_sim.ik` (damped least
 squares on ``mj_jacSite``), :mod:`robot_sim.control` (Cartesian moves, gripper), :mod:`robot_sim.perception`
 (head-camera visibility with ``mj_multiRay``), :mod:`robot_sim.robot` (what skills may use),
-:mod:`robot_sim.skills` (``Locate``, ``Lift``, ``Drop`` as non-blocking state machines) and
+:mod:`robot_sim.skills` (``Locate``, ``Lift`` as non-blocking state machines), :mod:`robot_sim.place` (``Place``: put
+a held object down at a pose the task chooses), :mod:`robot_sim.carry` (via-points over obstacles) and
 :mod:`robot_sim.camera_frames` (offscreen camera frames). The robot itself is ``assets/robot.xml``, the table arena ``assets/arena.xml``;
-a task builds its own fixtures (the clean-up task's box: ``tasks.cleanup.arena``).
+a task builds its own fixtures and places (the clean-up task's box and its drop: ``tasks.cleanup.arena``, ``tasks.cleanup.drop``).
 
 Usage::
 

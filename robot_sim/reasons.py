@@ -30,7 +30,7 @@ the way``
 ========================== ========================================================================
 
 A skill that fails after its object left the table puts the object down first (see
-:mod:`robot_sim.skills`), so its reason is the first real cause, never a consequence such as ``no free hand``.
+:mod:`robot_sim.place`), so its reason is the first real cause, never a consequence such as ``no free hand``.
 """
 
 from __future__ import annotations
