@@ -6,6 +6,7 @@ on a scratch ``MjData``; the joints' position servos follow the commanded postur
 
 from __future__ import annotations
 
+import typing
 from dataclasses import dataclass
 
 import mujoco
@@ -19,6 +20,8 @@ TOP_DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
 #: Default Cartesian speed (m/s) and turning rate (rad/s) of moves.
 SPEED = 0.35
 TURN_RATE = 2.0
+#: Default speed (rad/s) of the fastest joint in a move to a posture.
+JOINT_SPEED = 1.0
 
 
 def top_down(yaw: float) -> np.ndarray:
@@ -76,6 +79,8 @@ class ArmController:
         self.scratch = mujoco.MjData(model)
         self.q = data.qpos[arm.qpos].copy()
         self._move: Move | None = None
+        self._joint_move: tuple[float, float, np.ndarray, np.ndarray] | None = None  # (start, duration, from, to)
+        self._joint_path: list[np.ndarray] = []  # postures that follow it
         self._queue: list[tuple[np.ndarray, np.ndarray, float]] = []  # moves that follow this one
         self._hold_pos, self._hold_rot = self.commanded_pose()
         self.residual = 0.0  # of the last IK step; the start posture is exact
@@ -95,7 +100,27 @@ class ArmController:
     def move_to(self, pos: np.ndarray, rot: np.ndarray, speed: float = SPEED) -> float:
         """Start a straight move from the current reference to ``pos``/``rot``; returns its duration (s)."""
         self._queue = []
+        self._end_joint_move()
         return self._start(pos, rot, speed)
+
+    def move_through_postures(self, postures: typing.Sequence[np.ndarray], speed: float = JOINT_SPEED) -> None:
+        """Move the joints through ``postures`` in turn, along straight lines in joint space (smooth time
+        profile, the fastest joint at ``speed`` rad/s), not through the IK: the arm takes exactly these
+        postures and the ones between, as a planner that checked them expects."""
+        self._queue, self._move = [], None
+        self._joint_path = [np.clip(np.asarray(q, float), self.arm.lower, self.arm.upper) for q in postures]
+        self._joint_speed = speed
+        self._hold_pos, self._hold_rot = self.pose_of(self._joint_path[-1])  # where it ends (the tracking error's reference)
+        self._next_joint_move()
+
+    def _next_joint_move(self) -> None:
+        q0, q1 = self.q.copy(), self._joint_path.pop(0)
+        self._joint_move = (self.data.time, max(float(np.max(np.abs(q1 - q0))) / self._joint_speed, 0.02), q0, q1)
+
+    def _end_joint_move(self) -> None:
+        if self._joint_move is not None:
+            self._joint_move, self._joint_path = None, []
+            self._hold_pos, self._hold_rot = self.commanded_pose()
 
     def move_along(self, path: list[np.ndarray], rot: np.ndarray, speed: float = SPEED) -> None:
         """Straight moves through the via-points ``path`` in turn, each starting as the last one's reference
@@ -116,10 +141,12 @@ class ArmController:
     def stop(self) -> None:
         """Hold the commanded pose: the arm stays where it is."""
         self._hold_pos, self._hold_rot = self.commanded_pose()
-        self._move, self._queue = None, []
+        self._move, self._queue, self._joint_move, self._joint_path = None, [], None, []
 
     def move_done(self) -> bool:
         """Whether the last move's reference reached its end."""
+        if self._joint_move is not None:
+            return False
         return not self._queue and (self._move is None or self._move.done(self.data.time))
 
     def tracking_error(self) -> float:
@@ -173,6 +200,18 @@ class ArmController:
             step = self._opening_speed * (self.data.time - self._ramped_at)
             self._ramped_at = self.data.time
             self.data.ctrl[self.arm.fingers] = (now + float(np.clip(self._opening - now, -step, step))) / 2
+        if self._joint_move is not None:
+            start, duration, q0, q1 = self._joint_move
+            f = float(np.clip((self.data.time - start) / duration, 0.0, 1.0))
+            self.q = q0 + f * f * (3 - 2 * f) * (q1 - q0)
+            self.data.ctrl[self.arm.actuators] = self.q + self._payload_offset()
+            if f >= 1.0:
+                if self._joint_path:
+                    self._next_joint_move()
+                else:
+                    self._end_joint_move()
+                    self.residual = 0.0
+            return
         if self._move is None and self.residual < 1e-4:
             return
         pos, rot = self._move.at(self.data.time) if self._move else (self._hold_pos, self._hold_rot)

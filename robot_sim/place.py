@@ -203,5 +203,18 @@ class Place(Skill):
             path = [down] if self._reachable((down, self.rot)) else [pos]
         self._go("put back", path, "lower", last_speed=SPEED_LOWER)
 
+    def abandon(self, reason: str) -> None:
+        """Give up before the carry (the way to every place is barred): put the object back where it was
+        lifted from, as after a failed carry, then fail with ``reason``."""
+        holder = self.robot.holder(self.object)
+        if holder is None or (self.hand is not None and holder != self.hand):
+            self._fail(NOT_HELD)
+            return
+        self.hand, self.grip = holder, self.robot.held[holder]
+        self.rot = self.robot.arms[holder].commanded_pose()[1]
+        if self.started is None:
+            self.started = self._phase_start = self.robot.time
+        self._halt(reason)
+
     def _in_total(self) -> float:
         return self.robot.time - (self.started if self.started is not None else self.robot.time)

@@ -1,12 +1,21 @@
 """What of an inferred task a scene can do: a mission with nothing to do, or with objects the scene lacks,
-is bad input (exit 2), not a success with every object still on the table."""
+is bad input (exit 2), not a success with every object still on the table; and which arm can clear an
+object away (:func:`pick_and_drop`), the one answer that arm choice and the scene generator both use."""
 
 from __future__ import annotations
 
 import typing
 
 import networkx as nx
+import numpy as np
 
+from robot_sim import skills as sim_skills
+from robot_sim.carry import carry_path
+from robot_sim import grasp as grasping
+from robot_sim.perception import Observation
+from robot_sim.reach import Reach, reach
+from robot_sim.robot import Grasp, Robot
+from tasks.cleanup.drop import plan_drop
 from ttm.errors import InputError
 from ttm.structure import TaskStructure
 
@@ -61,3 +70,25 @@ def doable(structure: TaskStructure, scene_objects: typing.Collection[str], skip
         left_out=structure.left_out,
         removed_precedences=structure.removed_precedences,
     )
+
+
+def pick_and_drop(robot: Robot, side: str, obs: Observation, drops: bool = True, q0: np.ndarray | None = None) -> Reach | None:
+    """Whether ``side`` can lift the object seen as ``obs`` (the approach over what lies on its way, the grasp
+    and the lift, as :class:`robot_sim.skills.Lift` plans them) and, when it ``drops``, carry it on to the first
+    place in the box it reaches (:func:`tasks.cleanup.drop.plan_drop`), starting from posture ``q0`` (default:
+    its commanded posture); the reach of the whole (its cost adds up both), None when it cannot."""
+    arm = robot.arms[side]
+    q = arm.q if q0 is None else q0
+    plan = sim_skills.plan_lift(robot, obs)
+    start = arm.pose_of(q)[0]
+    path = carry_path(robot, start, plan.pregrasp, grasping.PAD_TIP_BELOW_SITE, obs.name) + [plan.grasp, plan.lifted]
+    pick = reach(robot.model, arm.scratch, arm.arm, [(p, plan.rot) for p in path], q)
+    if not pick.reachable:
+        return None
+    if not drops:
+        return pick
+    grip = Grasp(obs.name, plan.depth, plan.height, plan.grasp, tuple(obs.size), obs.shape, float(obs.yaw - plan.yaw), plan.width)
+    planned = plan_drop(robot, side, pick.q, plan.lifted, grip, plan.yaw)
+    if planned is None:
+        return None
+    return Reach(side, True, pick.cost + planned[2].cost, planned[2].q)

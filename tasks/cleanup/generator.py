@@ -7,9 +7,15 @@
   at any yaw;
 * stacks of two or three (flat supports, smaller objects on top) and objects hidden from the head camera
   behind a stack or a tall object;
-* the box (its size scaled to the number of objects) anywhere on the table that an arm reaches;
-* positions where at least one arm reaches both the grasp and the box (a user would not put an object
-  where the robot cannot clear it away), with a gripper's width of free space around each object;
+* the box sized for the objects, as a user picks a box for what lies on the table (:func:`box_inner_size`:
+  a floor of 1.5 times their footprints side by side, each with 3 cm around it), anywhere on the table
+  that an arm reaches over all of;
+* positions where at least one arm can lift the object and drop it into the box, with a gripper's width
+  of free space around each object: a user would not put an object where the robot cannot clear it away.
+  The answer is arm choice's own (:func:`tasks.cleanup.doable.pick_and_drop`, asked of the built world
+  from the arms' start posture); quick tests of the IK on the robot alone find candidate spots first.
+  Excluded, so: layouts with an object that neither arm can both grasp and carry into the empty box (it
+  would need a hand-over), and object sets that need a larger box than one arm reaches over;
 * demonstrations that show random admissible orders (what lies on top first, and what hides an object
   from the head camera before it: the robot has to clear the view before it can take a hidden object),
   with the hands of the person chosen at random: the model abstracts them away.
@@ -39,6 +45,11 @@ from ttm.demonstration import Demonstration, Segment
 MIN_OBJECTS, MAX_OBJECTS = 2, 10
 #: Free space (m) kept around each object or stack: an open gripper's pad and margin on each side.
 CLEARANCE = 0.045
+#: The box a user picks for the objects on the table: a floor of :data:`BOX_ROOM` times their footprints side by
+#: side, each with :data:`BOX_GAP` (m) of room around it for the fingers; inner sides (m) within these bounds
+#: (a box larger than :data:`BOX_LARGEST` does not fit where an arm reaches over all of it: the objects are drawn again).
+BOX_ROOM, BOX_GAP = 1.5, 0.03
+BOX_SMALLEST, BOX_LARGEST = (0.26, 0.2), (0.56, 0.4)
 #: Head camera position (x, y) on the table's plane: "behind" means further along the ray from it.
 CAMERA_XY = (0.01, 0.0)
 #: The shoulders (x, y), the horizontal span (m) and the band of x beyond which no grasp on the table is
@@ -110,6 +121,8 @@ def random_scene(seed: int, objects: int | None = None) -> RandomScene:
             continue
         scene, stacks = built
         scene = Scene(objects=scene.objects, table=scene.table, box=scene.box, source=f"random scene {seed}")
+        if not _clearable(scene):
+            continue  # an object that no arm both lifts and drops into the box (as the mission asks it)
         occlusion = _occlusion(scene)
         if occlusion is not None:  # else an object is hidden by the box, not by objects the robot can clear
             occluded, hidden_by = occlusion
@@ -131,31 +144,50 @@ class _Layout:
         self.stacks: list[tuple[str, ...]] = []
 
     def build(self) -> tuple[Scene, tuple[tuple[str, ...], ...]] | None:
-        self.box = self._box()
+        groups = self._groups()
+        self.box = self._box([o for _, objs in groups for o in objs])
         if self.box is None:
             return None
-        remaining = list(self.names)
-        while remaining:
-            kind = self.rng.random()
-            if len(remaining) >= 2 and kind < 0.3:
-                size = min(len(remaining), self.rng.choice((2, 2, 3)))
-                placed = self._stack(remaining[:size])
-            elif len(remaining) >= 2 and kind < 0.45:
-                size = min(len(remaining), self.rng.choice((2, 2, 3)))
-                placed = self._hidden(remaining[:size])
+        for kind, objs in groups:
+            if kind == "stack":
+                placed = self._stack(objs)
+            elif kind == "hidden":
+                placed = self._hidden(objs)
             else:
-                size, placed = 1, self._single(remaining[0])
+                placed = self._single(objs[0])
+            if not placed and kind != "single":
+                placed = all(self._single(o) for o in objs)  # the group apart, each object on its own
             if not placed:
-                size, placed = 1, self._single(remaining[0])
-                if not placed:
-                    return None
-            remaining = remaining[size:]
+                return None
         scene = Scene(objects=tuple(self.objects), table=self.table, box=self.box)
         try:
             validate(scene)
         except SceneError:
             return None
         return scene, tuple(self.stacks)
+
+    def _groups(self) -> list[tuple[str, list[SceneObject]]]:
+        """Every object, drawn before the box is (so that the box can be sized for them, as a user picks a box
+        for what lies on the table), in groups: ``single``, ``stack`` (bottom first) and ``hidden`` (the
+        group in front first, the low object it hides last)."""
+        rng = self.rng
+        remaining = list(self.names)
+        groups: list[tuple[str, list[SceneObject]]] = []
+        while remaining:
+            kind, size, objs = rng.random(), 1, None
+            if len(remaining) >= 2 and kind < 0.3:
+                size = min(len(remaining), rng.choice((2, 2, 3)))
+                objs = self._stack_objects(remaining[:size])
+                group = "stack"
+            elif len(remaining) >= 2 and kind < 0.45:
+                size = min(len(remaining), rng.choice((2, 2, 3)))
+                objs = self._hidden_objects(remaining[:size])
+                group = "hidden"
+            if objs is None:
+                size, group, objs = 1, "single", [self._draw(remaining[0])]
+            groups.append((group, objs))
+            remaining = remaining[size:]
+        return groups
 
     # -- what to place ------------------------------------------------------------------------------
 
@@ -183,12 +215,13 @@ class _Layout:
 
     # -- where ----------------------------------------------------------------------------------------
 
-    def _box(self) -> Box | None:
+    def _box(self, objects: typing.Sequence[SceneObject]) -> Box | None:
+        """A box for ``objects`` (see :func:`box_inner_size`) where an arm reaches over all of its inside;
+        None when the objects need a larger box than fits on the table (or no place is found)."""
         rng = self.rng
-        area = 0.05 + 0.012 * self.n  # room for the objects side by side, roughly
-        long_side = min(0.5, max(0.26, math.sqrt(area * 1.6)))
-        short_side = min(0.34, max(0.2, area / long_side))
-        inner = (long_side, short_side) if rng.random() < 0.5 else (short_side, long_side)
+        inner = box_inner_size(objects, rng.random() < 0.5)
+        if inner is None:
+            return None
         height = rng.uniform(0.08, 0.15)
         b = Box(centre=(0.0, 0.0), inner_size=inner, height=height)
         t = self.table
@@ -268,14 +301,14 @@ class _Layout:
         if len(objs) > 1:
             self.stacks.append(tuple(o.name for o in objs))
 
-    def _single(self, name: str) -> bool:
-        for _ in range(5):  # a smaller one may fit where this one does not
-            o = self._draw(name)
+    def _single(self, o: SceneObject) -> bool:
+        for _ in range(5):  # a smaller one (no larger than the box was sized for) may fit where this one does not
             radius = math.hypot(o.size[0], o.size[1]) / 2
             spot = self._spot([o], radius)
             if spot is not None:
                 self._add([o], spot, radius)
                 return True
+            o = self._draw(o.name, max_height=o.size[2], max_width=max(o.size[:2]), flat=o.shape == "box" and o.size[2] <= 0.08)
         return False
 
     def _stack_objects(self, names: list[str]) -> list[SceneObject] | None:
@@ -290,10 +323,7 @@ class _Layout:
             objs.append(self._draw(name, max_height=min(0.12, height_left), max_width=room, flat=name != names[-1]))
         return objs if len(objs) == len(names) else None
 
-    def _stack(self, names: list[str]) -> bool:
-        objs = self._stack_objects(names)
-        if objs is None:
-            return False
+    def _stack(self, objs: list[SceneObject]) -> bool:
         radius = math.hypot(objs[0].size[0], objs[0].size[1]) / 2
         spot = self._spot(objs, radius)
         if spot is None:
@@ -301,13 +331,27 @@ class _Layout:
         self._add(objs, spot, radius)
         return True
 
-    def _hidden(self, names: list[str]) -> bool:
+    def _hidden_objects(self, names: list[str]) -> list[SceneObject] | None:
+        """A hiding group (a tall object or a stack, bottom first) followed by the low object it hides."""
+        low = self._draw(names[-1], max_height=HIDDEN_HEIGHT, max_width=0.12)
+        for _ in range(8):
+            if len(names) > 2:
+                front = self._stack_objects(names[:-1])
+            else:
+                front = [self._draw(names[0], max_height=0.25)]
+                if front[0].size[2] < HIDING_HEIGHT:
+                    front = [dataclasses.replace(front[0], size=(*front[0].size[:2], round(self.rng.uniform(HIDING_HEIGHT, 0.25), 4)))]
+            if front is not None and sum(o.size[2] for o in front) >= HIDING_HEIGHT:
+                return [*front, low]
+        return None
+
+    def _hidden(self, objs: list[SceneObject]) -> bool:
         """A low object with a tall object or a stack right in front of it, as seen from the head camera.
 
         The low one is turned so that the fingers close on it sideways, not towards the one in front.
         """
         rng = self.rng
-        low = self._draw(names[-1], max_height=HIDDEN_HEIGHT, max_width=0.12)
+        front, low = objs[:-1], objs[-1]
         low_radius = math.hypot(low.size[0], low.size[1]) / 2
         spot = self._spot([low], low_radius)
         if spot is None:
@@ -323,14 +367,6 @@ class _Layout:
         if not self._reachable(low, (x, y), self.table.height + low.size[2] / 2, math.radians(low_yaw)):
             return False
         for _ in range(8):
-            if len(names) > 2:
-                front = self._stack_objects(names[:-1])
-            else:
-                front = [self._draw(names[0], max_height=0.25)]
-                if front[0].size[2] < HIDING_HEIGHT:
-                    front = [dataclasses.replace(front[0], size=(*front[0].size[:2], round(rng.uniform(HIDING_HEIGHT, 0.25), 4)))]
-            if front is None or sum(o.size[2] for o in front) < HIDING_HEIGHT:
-                continue
             base = front[0]
             yaw = rng.uniform(-math.pi, math.pi)
             # the front group's base reaches this far along the ray: beyond it and the gap, nothing overlaps
@@ -349,6 +385,18 @@ class _Layout:
                 self._add(front, (round(fx, 4), round(fy, 4), round(math.degrees(yaw), 1)), radius)
                 return True
         return False
+
+
+def box_inner_size(objects: typing.Sequence[SceneObject], long_along_x: bool = True) -> tuple[float, float] | None:
+    """The inner size (x, y) of the box a user would pick for ``objects`` (see :data:`BOX_ROOM`), its long side
+    along x or y; None when they need more room than the largest box (:data:`BOX_LARGEST`)."""
+    area = BOX_ROOM * sum((o.size[0] + BOX_GAP) * (o.size[1] + BOX_GAP) for o in objects)
+    longest = max((max(o.size[:2]) for o in objects), default=0.0) + 2 * BOX_GAP
+    long_side = min(BOX_LARGEST[0], max(BOX_SMALLEST[0], longest, math.sqrt(area * 1.6)))
+    short_side = min(BOX_LARGEST[1], max(BOX_SMALLEST[1], area / long_side))
+    if long_side * short_side < area - 1e-9:
+        return None
+    return (long_side, short_side) if long_along_x else (short_side, long_side)
 
 
 def _head_camera(model) -> tuple[np.ndarray, np.ndarray, float, float]:
@@ -392,6 +440,45 @@ def _demonstrations(rng: random.Random, scene: Scene, hidden_by: dict[str, set[s
             t += lift + drop + rng.uniform(0.3, 0.9)
         demos.append(Demonstration(name=f"random_{k + 1}", tracks={h: tuple(s) for h, s in tracks.items()}))
     return tuple(demos)
+
+
+def _clearable(scene: Scene) -> bool:
+    """Whether, for every object, an arm can lift it and drop it into the (empty) box from its start posture,
+    as arm choice asks it in the mission (:func:`tasks.cleanup.doable.pick_and_drop`, on the settled world,
+    with the objects stacked on it taken away first and its pose known even where the head camera does not
+    see it yet). The placement tests above (:meth:`_Layout._reachable`, :func:`_within_span`) are quick
+    pre-filters that keep the search fast; this is the answer."""
+    import mujoco
+
+    from robot_sim.arm import SIDES
+    from robot_sim.perception import HeadCamera
+    from robot_sim.robot import Robot
+    from tasks.cleanup.arena import cleanup_world
+    from tasks.cleanup.doable import pick_and_drop
+
+    world = cleanup_world(scene)
+    robot = Robot(world, camera=HeadCamera(world.model, min_visible_fraction=0.0))
+    model, data = world.model, world.data
+    settled = data.qpos.copy()
+    above: dict[str, list[str]] = {n: [] for n in scene.names}
+    for o in scene.objects:
+        support = o.on
+        while support is not None:
+            above[support].append(o.name)
+            support = scene.object(support).on
+    try:
+        for name in scene.names:
+            data.qpos[:] = settled
+            for other in above[name]:
+                data.qpos[model.jnt_qposadr[model.body_jntadr[world.body(other)]] + 2] -= 5.0  # below the floor
+            mujoco.mj_forward(model, data)
+            obs = robot.look(name)
+            if not any(pick_and_drop(robot, side, obs) is not None for side in SIDES):
+                return False
+        return True
+    finally:
+        data.qpos[:] = settled
+        mujoco.mj_forward(model, data)
 
 
 #: An object hides another when taking it away uncovers at least this share of the other's image.

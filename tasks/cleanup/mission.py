@@ -184,8 +184,9 @@ def run_mission(
         max_sim_time: simulated seconds before the mission is given up.
         skip_missing: leave out the subtasks of objects the scene lacks instead of failing.
         concurrent: run two independent subtasks at once, one per arm (the selector's ``max_concurrent=2``).
-            Whenever both arms may move at once (here, and in bimanual subtasks) every skill first claims
-            the space its arm sweeps (:mod:`tasks.cleanup.workspace`), so that the arms never meet.
+            Either way every skill first claims the space its arm sweeps (:mod:`tasks.cleanup.workspace`),
+            so that the arms never meet: one subtask at a time too, the idle arm is where it parked (or
+            stopped) and may hang in the other arm's way; it is sent aside before that arm comes.
 
     Raises:
         bt_nodes.MissingSkillError: when the demonstrations contain actions other than lift and drop.
@@ -196,8 +197,7 @@ def run_mission(
     learned = learn(demonstrations)
     robot = robot or Robot(cleanup_world(scene))
     events: list[SkillEvent] = []
-    bimanual = any(len(s.threads) > 1 for s in learned.subtasks)
-    workspaces = Workspaces(robot) if concurrent or bimanual else None
+    workspaces = Workspaces(robot)  # one subtask at a time too: the idle arm may be in the way
     library = skill_library(robot, events, workspaces)
     root = build_tree(learned, library, name="clean up")  # first: a missing skill is the more precise error
     structure = doable(learned, scene.names, skip_missing)

@@ -37,10 +37,9 @@ from bt_nodes import ArmChoice, HandSlot, TreeBuildError
 from robot_sim import grasp as grasping
 from robot_sim import reasons
 from robot_sim import skills as sim_skills
-from robot_sim.carry import carry_path
-from robot_sim.reach import reach
 from robot_sim.robot import Robot
-from tasks.cleanup.drop import Drop, Footprint, plan_drop
+from tasks.cleanup.doable import pick_and_drop
+from tasks.cleanup.drop import Drop, Footprint
 from tasks.cleanup.workspace import Workspaces
 from ttm.action import Action
 
@@ -48,6 +47,9 @@ from ttm.action import Action
 REPLAN = 0.5
 #: ... and asks again for its claim this often (s).
 RECHECK = 0.1
+#: Simulated seconds a claim waits for the other arm idling in its way, with no yield posture that clears it,
+#: before the skill fails ``unreachable`` (a drop puts its object back first).
+STUCK_TIME = 1.0
 
 _STATUS = {
     sim_skills.Status.RUNNING: Status.RUNNING,
@@ -103,6 +105,7 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
 
     def initialise(self) -> None:
         self.skill, self._plan, self._unplanned, self._next_check, self._waiting = None, None, False, -math.inf, None
+        self._stuck_since: float | None = None
         self.feedback_message = f"{self.name}: starting"
         if self.workspaces is None or self.side is None:
             self.skill = self._make()
@@ -120,10 +123,14 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
     def update(self) -> Status:
         if self.skill is None:  # waiting for a workspace claim
             why = self._claim()
-            if why:
+            if why and not self._given_up():
                 self.feedback_message = f"{self.name}: {why}"
                 return Status.RUNNING
+            if why and self.make is not Drop:  # the other arm idles in the way of this one, and nothing frees it
+                return self._unreachable()
             self.skill = self._make()
+            if why:  # a drop that cannot start: the object goes back where it was lifted from
+                self.skill.abandon(reasons.UNREACHABLE)
         status = self.skill.step()
         if self._unplanned and status is sim_skills.Status.RUNNING and self.skill.phase != self.skill.first_phase:
             # it found its object only now (it was hidden): claim the lift it just planned, or give way
@@ -143,6 +150,25 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
     @property
     def _other(self) -> str:
         return "left" if self.side == "right" else "right"
+
+    def _given_up(self) -> bool:
+        """Whether the claim has waited :data:`STUCK_TIME` for the other arm idling in its way with no yield
+        posture that clears it (:meth:`Workspaces.stuck`): waiting longer would wait for ever one subtask at
+        a time, and two waiting lifts would wait for each other."""
+        if not self.workspaces.stuck(self.side):
+            self._stuck_since = None
+            return False
+        if self._stuck_since is None:
+            self._stuck_since = self.robot.time
+        return self.robot.time - self._stuck_since >= STUCK_TIME
+
+    def _unreachable(self) -> Status:
+        """Fail ``unreachable`` before the arm moves, as the skill itself would (arm choice hears of it)."""
+        if self.chooser is not None:
+            self.chooser.failed.setdefault(self.obj, set()).add(self.side)
+        self.events.append(SkillEvent(self.name, self.obj, self.side, "failure", reasons.UNREACHABLE, self.robot.time))
+        self.feedback_message = reasons.UNREACHABLE
+        return Status.FAILURE
 
     def _claim(self, fresh: bool = False) -> str | None:
         """Ask the workspaces for this skill's postures (planned again every :data:`REPLAN` s while it waits):
@@ -221,23 +247,11 @@ class ArmChooser:
         obs = robot.look(obj)
         if not obs.visible or robot.on_top_of(obj) or grasping.envelope(obs.size, robot.mass_of(obj)):
             return ArmChoice(tuple(candidates))  # the lift itself says why it cannot start
-        plan = sim_skills.plan_lift(robot, obs)
         costs = []
         for side in candidates:
-            arm = robot.arms[side]
-            start, _ = arm.commanded_pose()
-            path = carry_path(robot, start, plan.pregrasp, grasping.PAD_TIP_BELOW_SITE, obj) + [plan.grasp, plan.lifted]
-            pick = reach(robot.model, arm.scratch, arm.arm, [(p, plan.rot) for p in path], arm.q)
-            if not pick.reachable:
-                continue
-            cost = pick.cost
-            if drops:
-                grip = sim_skills.Grasp(obj, plan.depth, plan.height, plan.grasp, tuple(obs.size), obs.shape, float(obs.yaw - plan.yaw), plan.width)
-                planned = plan_drop(robot, side, pick.q, plan.lifted, grip, plan.yaw)
-                if planned is None:
-                    continue
-                cost += planned[2].cost
-            costs.append((cost, side))
+            able = pick_and_drop(robot, side, obs, drops)
+            if able is not None:
+                costs.append((able.cost, side))
         if not costs:
             return ArmChoice((), reasons.UNREACHABLE_BY_EITHER_ARM)
         return ArmChoice(tuple(side for _, side in sorted(costs)))

@@ -1,7 +1,8 @@
 """Two arms at once, kept apart: each skill claims the space its arm will sweep before the arm moves.
 
-When two subtasks run at once (``run_mission(concurrent=True)``) or the threads of a bimanual subtask run
-together, both arms move in one world. Before a skill moves its arm, it asks :class:`Workspaces` for the
+Both arms move in one world: when two subtasks run at once (``run_mission(concurrent=True)``) or the
+threads of a bimanual subtask run together, and one subtask at a time too, where the idle arm waits in its
+park posture (or where its last move left it) and may hang in the way of the other. Before a skill moves its arm, it asks :class:`Workspaces` for the
 postures it will pass through (the IK of its via-points, sampled every :data:`STEP` along each straight
 move). The claim is granted when, at every one of them, the arm (links, palm, pads and the object it
 holds) keeps :data:`CLEARANCE` from the other arm at everything that arm may do: its current posture, the
@@ -16,7 +17,9 @@ Claims are first come, first served: an arm that starts a lift while the other c
 its lift against that carry and the carry's drop; the other arm's drop never waits for it. The one wait
 that could last for ever, an arm blocked by the other one idling in its park posture (which, in the
 default scene, hangs over the box), is resolved by moving the idle arm out of the way, to the first
-:meth:`yield posture <Workspaces._yield>` clear of the claim. Distances come from MuJoCo's
+:meth:`yield posture <Workspaces._yield>` clear of the claim (and, for a lift, of the drop that follows),
+through exactly the postures checked; when none is clear, :meth:`Workspaces.stuck` says so and the skill
+gives up with ``unreachable`` (arm choice then asks the other arm). Distances come from MuJoCo's
 ``mj_geomDistance`` on the robot's own geoms, whether or not the arm links collide in the physics.
 """
 
@@ -43,11 +46,16 @@ CLEARANCE = 0.04
 STEP = 0.05
 #: An arm sent out of the way has arrived within this joint distance (rad) of its yield posture.
 ARRIVED = 0.05
+#: Simulated seconds an arm sent out of the way has to get there.
+YIELD_TIME = 4.0
 #: Joint-space samples between an arm's posture now and the first posture it is sent to.
 BETWEEN = 4
 #: Grip-site positions (relative to the arm's shoulder, y mirrored for the left arm) tried, in this order, as
-#: yield postures, gripper down: out to the side of the torso, beyond the table's edge in the default scene.
-YIELD_OFFSETS = ((0.0, -0.5, -0.3), (0.1, -0.5, -0.2), (0.2, -0.5, -0.1), (0.0, -0.4, -0.3), (0.1, -0.4, -0.2), (0.2, -0.3, -0.1))
+#: yield postures, gripper down: out to the side of the torso, beyond the table's edge in the default scene;
+#: then raised above the shoulder, for the other arm reaching across in front of this shoulder (the arm
+#: hanging beside the torso would stay in its way; the head camera's rays leave the robot's own geoms out).
+YIELD_OFFSETS = ((0.0, -0.5, -0.3), (0.1, -0.5, -0.2), (0.2, -0.5, -0.1), (0.0, -0.4, -0.3), (0.1, -0.4, -0.2), (0.2, -0.3, -0.1),
+                 (0.3, -0.1, 0.3), (0.2, -0.3, 0.3), (0.1, -0.4, 0.2), (0.3, -0.1, 0.15))
 
 
 @dataclasses.dataclass
@@ -61,6 +69,7 @@ class _Arm:
     spot: Footprint | None = None
     busy: bool = False  # a skill of this arm runs
     yielding: bool = False  # sent out of the other arm's way while idle
+    yield_since: float = 0.0
 
 
 class Workspaces:
@@ -77,6 +86,7 @@ class Workspaces:
         self.scratch = mujoco.MjData(model)
         self.geoms = {s: [g for g in range(model.ngeom) if model.geom_bodyid[g] in robot.world.arms[s].bodies] for s in SIDES}
         self.arms = {s: _Arm() for s in SIDES}
+        self._stuck = {s: False for s in SIDES}
 
     # -- postures --------------------------------------------------------------------------------
 
@@ -146,22 +156,42 @@ class Workspaces:
         """Claim ``postures`` for a skill of ``side`` (and its thread's ``pending`` drop, aiming at ``spot`` in
         the box): None when granted, else why it waits. A lift keeps clear of the other arm's pending drop
         too; a ``carry`` (the drop of an object already held) does not: the other arm's drop, if it has one,
-        waits for this one. An idle other arm in the way is sent to a yield posture. A carry keeps the spot
-        its lift reserved until it ends."""
+        waits for this one. An idle other arm in the way, of the skill or of the drop that follows a lift, is
+        sent to a yield posture; when no yield posture clears the way, :meth:`stuck` says so (the idle arm
+        will not move by itself: the skill cannot be done with this arm now). A carry keeps the spot its lift
+        reserved until it ends."""
         other = SIDES[1 - SIDES.index(side)]
+        self._stuck[side] = False
         theirs = self._reserved(other, pending=not carry)
-        if self._apart(side, list(postures), held, other, theirs):
+        apart = self._apart(side, list(postures), held, other, theirs)
+        if apart and not carry and pending and self._idle(other) and not self.arms[other].yielding:
+            # the drop that will follow meets the idle other arm where it waits: it moves aside now, or never
+            apart = self._apart(side, list(pending), None, other, [self._now(other), self.robot.arms[other].q.copy()])
+            postures_and_drop = [*postures, *pending]
+        else:
+            postures_and_drop = list(postures)
+        if apart:
             if carry:
                 spot = self.arms[side].spot
             self.arms[side] = _Arm(list(postures), list(pending), list(postures), spot=spot, busy=True)
             self.arms[other].yielding = False
             return None
         mover = self.arms[other]
-        if mover.yielding and np.linalg.norm(self._now(other) - mover.claim[-1]) < ARRIVED:
-            mover.yielding = False  # it is where it was sent, and still in the way: try another place
-        if mover.yielding or self._idle(other) and self._yield(other, side, list(postures)):
+        if mover.yielding and (np.linalg.norm(self._now(other) - mover.claim[-1]) < ARRIVED
+                               or self.robot.time - mover.yield_since > YIELD_TIME):
+            mover.yielding = False  # it is where it was sent (or stopped short), and still in the way: try again
+        if mover.yielding:
             return f"waiting for the {other} arm to move out of the way"
+        if self._idle(other):
+            if self._yield(other, side, postures_and_drop):
+                return f"waiting for the {other} arm to move out of the way"
+            self._stuck[side] = True
         return f"waiting for the {other} arm"
+
+    def stuck(self, side: str) -> bool:
+        """Whether the last :meth:`request` of ``side`` waits for the other arm idling in the way with no
+        yield posture clear of the claim: a wait that only ends when that arm gets work of its own."""
+        return self._stuck[side]
 
     def ended(self, side: str) -> None:
         """The skill of ``side`` ended: its arm keeps only where it was last sent (and the pending drop while it
@@ -199,8 +229,9 @@ class Workspaces:
             if route is None or not self._apart(side, route[-1:], None, to, claim) \
                     or not self._apart(side, route, None, to, [self._now(to), self.robot.arms[to].q]):
                 continue
-            arm.move_to(target, top_down(yaw))
+            arm.move_through_postures(route[1:])  # the postures checked, not what the IK would find on its own
             self.arms[side].claim, self.arms[side].yielding = route[-1:], True
+            self.arms[side].yield_since = self.robot.time
             return True
         return False
 

@@ -142,3 +142,37 @@ def test_a_pile_rising_above_the_rim_is_in_the_box():
     world.step(500)
     assert world.position("b")[2] + 0.025 > table + world.scene.box.height
     assert world.objects_in_box() == ["a", "b"]
+
+
+def _arm_contacts(robot) -> int:
+    """Contacts between a geom of the right arm and one of the left arm now."""
+    model, data = robot.model, robot.data
+    right, left = robot.world.arms["right"].bodies, robot.world.arms["left"].bodies
+    n = 0
+    for g1, g2 in data.contact.geom[: data.ncon]:
+        b1, b2 = model.geom_bodyid[g1], model.geom_bodyid[g2]
+        n += (b1 in right and b2 in left) or (b1 in left and b2 in right)
+    return n
+
+
+def test_one_subtask_at_a_time_the_idle_arm_moves_out_of_the_way_of_the_arm_reaching_across():
+    # random scene 2011 of the generator of 2026-12-18, two of its objects: the left arm clears the tissues,
+    # then the glue, which only the right arm reaches, goes into the box in front of the left shoulder; the
+    # right hand's way there passes where the parked left arm hangs (before: it pushed on the left upper
+    # arm and the glue slipped out of the fingers)
+    doc = {
+        "box": {"centre": [0.307, 0.341], "inner_size": [0.2761, 0.4418], "height": 0.126},
+        "objects": [
+            {"name": "tissues", "size": [0.0775, 0.1153, 0.1865], "mass": 1.04, "pose": [0.6481, 0.4263, -91.9]},
+            {"name": "glue", "size": [0.1003, 0.0419, 0.0247], "mass": 0.058, "pose": [0.2481, -0.3577, -121.8]},
+        ],
+    }
+    robot = Robot(cleanup_world(scene_from_dict(doc, "across")))
+    touching = []
+    result = run_mission(robot.world.scene, lift_drop_demos(["tissues", "glue"]), robot=robot,
+                         on_tick=lambda r: touching.append(_arm_contacts(r)))
+    assert result.success, result.message
+    assert _lifts(result) == {"tissues": "left", "glue": "right"}
+    assert [e.reason for e in result.events] == ["", "", "", ""]  # nothing slipped, nothing failed
+    assert robot.world.in_box("glue") and robot.world.in_box("tissues")
+    assert sum(touching) == 0  # the arms never touched, as simulated

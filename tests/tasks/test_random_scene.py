@@ -113,3 +113,46 @@ def test_cylinders_are_seen_with_their_size_and_no_yaw(scenes):
     obs = HeadCamera(world.model).observe(world.data, o.name)
     assert obs.visible and obs.shape == "cylinder" and obs.yaw == 0.0
     assert np.allclose(obs.size, o.size) and not math.isnan(obs.visible_fraction)
+
+
+def test_the_box_is_sized_for_the_objects_on_the_table(scenes):
+    from tasks.cleanup.generator import BOX_GAP, BOX_ROOM
+
+    for rs in scenes:
+        need = BOX_ROOM * sum((o.size[0] + BOX_GAP) * (o.size[1] + BOX_GAP) for o in rs.scene.objects)
+        inner = rs.scene.box.inner_size
+        assert inner[0] * inner[1] >= need - 1e-9, rs.seed
+        assert max(inner) >= max(max(o.size[:2]) for o in rs.scene.objects) + 2 * BOX_GAP, rs.seed
+
+
+def test_arm_choice_finds_an_arm_for_every_object_it_sees_at_the_start(scenes):
+    # the generator accepts a scene only when tasks.cleanup.doable.pick_and_drop finds, for every object, an
+    # arm that lifts it and drops it into the box: the same answer arm choice gives the mission
+    from robot_sim.robot import Robot
+    from tasks.cleanup.skills import ArmChooser
+
+    for rs in scenes[:15]:
+        robot = Robot(cleanup_world(rs.scene))
+        chooser = ArmChooser(robot)
+        for o in rs.scene.objects:
+            if o.name in rs.occluded or robot.on_top_of(o.name):
+                continue
+            choice = chooser.rank(o.name, True, ("right", "left"))
+            assert choice.arms, (rs.seed, o.name, choice)
+
+
+def test_a_layout_no_arm_can_clear_is_drawn_again(monkeypatch):
+    import tasks.cleanup.doable as doable
+
+    before = scene_to_dict(random_scene(5, objects=3).scene)
+    real, asked = doable.pick_and_drop, []
+
+    def refuse_the_first(robot, side, obs, *args, **kwargs):  # as if no arm reached the first layout's objects
+        if robot.world not in asked:  # (kept alive: ids are not reused)
+            asked.append(robot.world)
+        return None if len(asked) == 1 else real(robot, side, obs, *args, **kwargs)
+
+    monkeypatch.setattr(doable, "pick_and_drop", refuse_the_first)
+    rs = random_scene(5, objects=3)
+    assert len(asked) >= 2 and len(rs.scene.objects) == 3
+    assert scene_to_dict(rs.scene) != before
