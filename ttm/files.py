@@ -126,26 +126,51 @@ def parse_json(text: str, source: str, error: type[InputError] = InputError) -> 
     return doc
 
 
-def read_text(path: str | os.PathLike, what: str = "file", error: type[InputError] = InputError) -> str:
-    """The UTF-8 text of ``path``, at most :data:`MAX_BYTES` bytes.
+def read_bytes(path: str | os.PathLike, what: str = "file", error: type[InputError] = InputError,
+               limit: int = MAX_BYTES) -> bytes:
+    """The bytes of the regular file ``path``, at most ``limit`` of them.
 
     Raises:
-        error: ``"<path>: <reason>"`` for a missing, unreadable, too big or non-UTF-8 file.
+        error: ``"<path>: <reason>"`` for a missing, unreadable or too big file, or not a regular file.
     """
     try:
         mode = os.stat(path).st_mode  # before open(): opening a FIFO would wait for a writer
         if not stat.S_ISREG(mode):
             raise error(f"{path}: cannot read {what}: {'is a folder' if stat.S_ISDIR(mode) else 'not a regular file'}")
         with open(path, "rb") as f:
-            data = f.read(MAX_BYTES + 1)
+            # f.read(n) allocates n bytes first: ask for what the file holds (and one more, should it grow)
+            data = f.read(min(os.fstat(f.fileno()).st_size, limit) + 1)
     except OSError as e:
         raise error(f"{path}: cannot read {what}: {e.strerror or e}") from None
-    if len(data) > MAX_BYTES:
-        raise error(f"{path}: {what} larger than {MAX_BYTES // 2**20} MiB: refused")
+    if len(data) > limit:
+        raise too_big(path, what, error, limit)
+    return data
+
+
+def too_big(path: str | os.PathLike, what: str, error: type[InputError] = InputError, limit: int = MAX_BYTES) -> InputError:
+    """The error for a file larger than ``limit`` bytes."""
+    return error(f"{path}: {what} larger than {limit // 2**20} MiB: refused")
+
+
+def decode(data: bytes, path: str | os.PathLike, what: str = "file", error: type[InputError] = InputError) -> str:
+    """``data`` (read from ``path``) as UTF-8 text.
+
+    Raises:
+        error: ``"<path>: cannot read <what>: not UTF-8 text (byte N)"``.
+    """
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as e:
         raise error(f"{path}: cannot read {what}: not UTF-8 text (byte {e.start})") from None
+
+
+def read_text(path: str | os.PathLike, what: str = "file", error: type[InputError] = InputError) -> str:
+    """The UTF-8 text of ``path``, at most :data:`MAX_BYTES` bytes.
+
+    Raises:
+        error: ``"<path>: <reason>"`` for a missing, unreadable, too big or non-UTF-8 file.
+    """
+    return decode(read_bytes(path, what, error), path, what, error)
 
 
 def read_json(path: str | os.PathLike, what: str = "file", error: type[InputError] = InputError) -> Any:
@@ -297,7 +322,7 @@ def check_output(path: str | os.PathLike, flag: str = "-o", inputs: Iterable[str
         raise OutputError(f"{where}: cannot write in {target.parent}: {e.strerror or e}") from None
 
 
-def write_output(path: str | os.PathLike, data: str | bytes) -> None:
+def write_output(path: str | os.PathLike, data: str | bytes | Iterable[str]) -> None:
     """:func:`write_atomic`, or standard output for ``-``."""
     if os.fspath(path) == STDOUT:
         out = sys.stdout
@@ -305,14 +330,16 @@ def write_output(path: str | os.PathLike, data: str | bytes) -> None:
             out.flush()
             out.buffer.write(data)
         else:
-            out.write(data)
+            for chunk in (data,) if isinstance(data, str) else data:
+                out.write(chunk)
         out.flush()
     else:
         write_atomic(path, data)
 
 
-def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same folder, then rename over it.
+def write_atomic(path: str | os.PathLike, data: str | bytes | Iterable[str]) -> None:
+    """Write ``data`` (text, bytes, or text in chunks, which are encoded and written one at a time) to
+    ``path`` through a temporary file in the same folder, then rename over it.
 
     A symlink is followed: its target is replaced, the link stays. Only a regular file or a new name is
     written; anything else (device, FIFO, folder) is refused untouched. A crash mid-write leaves the old
@@ -334,7 +361,8 @@ def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
     try:
         fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
         with os.fdopen(fd, "wb") as f:
-            f.write(data.encode("utf-8") if isinstance(data, str) else data)
+            for chunk in (data,) if isinstance(data, (str, bytes)) else data:
+                f.write(chunk.encode("utf-8") if isinstance(chunk, str) else chunk)
             f.flush()
             os.fsync(f.fileno())
         os.chmod(tmp, _mode(target))  # mkstemp makes 0600; give what a plain open() would

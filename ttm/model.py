@@ -10,11 +10,10 @@ demonstrations in any order gives exactly the same model, whatever the weights.
 
 from __future__ import annotations
 
-import json
 import operator
 import pathlib
 from dataclasses import dataclass
-from typing import Any, Iterable
+from typing import Any, Iterable, Iterator
 
 import numpy as np
 
@@ -22,8 +21,8 @@ from ttm.allen import DEFAULT_MARGIN, INVERSE_INDEX, MAX_MARGIN, RELATIONS, Rela
 from ttm.counts import MAX_FREQUENCY, MAX_TOTAL_WEIGHT, WEIGHT_QUANTUM, SparseCounts, units
 from ttm.demonstration import MAX_WEIGHT, Demonstration
 from ttm.errors import ModelError
-from ttm.files import Invalid, number, read_json, shown, write_atomic
-from ttm.model_file import MODEL_FORMAT, ModelDocument
+from ttm.files import MAX_BYTES, Invalid, decode, number, parse_json, read_bytes, shown, too_big, write_atomic
+from ttm.model_file import MAX_MODEL_BYTES, MODEL_FORMAT, Edges, ModelDocument, document_text, read_edges
 from ttm.pairs import MAX_ACTIONS, component_labels, local_pairs, pair_key
 from ttm.tally import Shown, count_relations, count_shown
 
@@ -352,48 +351,73 @@ class TemporalTaskModel:
 
     # ---------------------------------------------------------------------------------------- files
 
-    def to_dict(self) -> dict[str, Any]:
-        """The ``ttm-model/1`` document: one edge per pair shown together (``from`` < ``to``); the
-        contrary edge holds the inverses and is not written."""
+    def _file(self) -> tuple[list[tuple[str, int]], Edges]:
+        """The document's actions (sorted by name, with their support) and its edges as columns: one per
+        pair shown together, ``from`` < ``to`` by name, sorted by (``from``, ``to``); the contrary edge
+        holds the inverses and is not written."""
+        n = len(self._names)
+        by_name = np.array(sorted(range(n), key=self._names.__getitem__), dtype=np.int64)
+        rank = np.empty(n, dtype=np.int64)
+        rank[by_name] = np.arange(n)
+        actions = list(zip((self._names[i] for i in by_name.tolist()), self._support.get(by_name).tolist()))
         keys, together = self._together.items()
         shown = together != 0
         keys, together = keys[shown], together[shown]
-        lo, hi = keys // MAX_ACTIONS, keys % MAX_ACTIONS
-        names = np.array(self._names, dtype=object)
-        flip = names[lo] > names[hi] if len(keys) else np.zeros(0, bool)
-        first_lo, first_hi = self._first.get(keys * 2), self._first.get(keys * 2 + 1)
-        edges = []
-        for k in sorted(range(len(keys)), key=lambda k: (names[hi[k]], names[lo[k]]) if flip[k] else (names[lo[k]], names[hi[k]])):
-            row = self._freq.get(keys[k] * _N + np.arange(_N))
-            firsts = [int(first_lo[k]), int(first_hi[k])]
-            a, b = names[lo[k]], names[hi[k]]
-            if flip[k]:
-                a, b, row, firsts = b, a, row[INVERSE_INDEX], firsts[::-1]
-            edges.append({
-                "from": a, "to": b,
-                "together": float(together[k]) * WEIGHT_QUANTUM,
-                "first_before": firsts,
-                "frequencies": {RELATIONS[r].value: float(row[r]) * WEIGHT_QUANTUM for r in np.flatnonzero(row)},
-            })
+        lo, hi = rank[keys // MAX_ACTIONS], rank[keys % MAX_ACTIONS]
+        flip = lo > hi
+        source, target = np.where(flip, hi, lo), np.where(flip, lo, hi)
+        first = np.stack([self._first.get(keys * 2), self._first.get(keys * 2 + 1)], axis=1)
+        first[flip] = first[flip, ::-1]
+        order = np.argsort(source * max(n, 1) + target)
+        place = np.empty(len(keys), dtype=np.int64)
+        place[order] = np.arange(len(keys))
+        fk, fv = self._freq.items()
+        fk, fv = fk[fv != 0], fv[fv != 0]
+        pair, relation = fk // _N, fk % _N
+        at = np.minimum(np.searchsorted(keys, pair), max(len(keys) - 1, 0))
+        ok = keys[at] == pair if len(keys) else np.zeros(len(pair), bool)  # a pair not shown is not written
+        edge, relation, fv = at[ok], relation[ok], fv[ok]
+        relation = np.where(flip[edge], INVERSE_INDEX[relation], relation)
+        edge = place[edge]
+        by_edge = np.lexsort((relation, edge))
+        return actions, Edges(source[order], target[order], together[order], first[order], edge[by_edge],
+                              relation[by_edge], fv[by_edge])
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``ttm-model/1`` document (see :meth:`_file`); :meth:`dumps` writes the same without building it."""
+        actions, e = self._file()
+        names = [a for a, _ in actions]
+        bounds = np.searchsorted(e.freq_edge, np.arange(len(e.source) + 1)).tolist()
+        relation, value = e.freq_relation.tolist(), e.freq_value.tolist()
+        edges = [
+            {"from": names[a], "to": names[b], "together": t * WEIGHT_QUANTUM, "first_before": first,
+             "frequencies": {RELATIONS[relation[k]].value: value[k] * WEIGHT_QUANTUM for k in range(bounds[i], bounds[i + 1])}}
+            for i, (a, b, t, first) in enumerate(zip(e.source.tolist(), e.target.tolist(), e.together.tolist(), e.first.tolist()))
+        ]
         return {
             "format": MODEL_FORMAT,
             "margin": self.margin,
             "demonstrations": self._count,
             "total_weight": self.total_weight,
-            "actions": [{"name": a, "support": self.support(a)} for a in sorted(self._names)],
+            "actions": [{"name": a, "support": support * WEIGHT_QUANTUM} for a, support in actions],
             "edges": edges,
             "forbidden": [
                 {"from": a, "relation": RELATIONS[r].value, "to": b} for a, r, b in sorted(self._forbidden)
             ],
         }
 
+    def chunks(self) -> Iterator[str]:
+        """The model file's text in chunks (what :meth:`save` writes; memory bounded by a chunk of edges)."""
+        actions, edges = self._file()
+        return document_text(self.margin, self._count, self._total, actions, edges, sorted(self._forbidden))
+
     def dumps(self) -> str:
-        """The model file's text (what :meth:`save` writes)."""
-        return json.dumps(self.to_dict(), indent=1) + "\n"
+        """The model file's text (what :meth:`save` writes): ``json.dumps(self.to_dict(), indent=1) + "\\n"``."""
+        return "".join(self.chunks())
 
     def save(self, path: str | pathlib.Path) -> None:
         """Write the model as JSON, atomically: a crash mid-save leaves the old file whole."""
-        write_atomic(path, self.dumps())
+        write_atomic(path, self.chunks())
 
     @classmethod
     def from_dict(cls, d: Any, file: str | None = None) -> "TemporalTaskModel":
@@ -432,5 +456,28 @@ class TemporalTaskModel:
         Raises:
             ModelError: for a missing, empty or malformed file, naming it.
         """
-        data = read_json(path, "model", ModelError)
-        return cls.from_dict(data, str(path))
+        data = read_bytes(path, "model", ModelError, MAX_MODEL_BYTES)
+        columns = read_edges(data, f"{path}: ")
+        if columns is not None:
+            return cls._from_columns(*columns)
+        if len(data) > MAX_BYTES:
+            raise too_big(path, "model", ModelError)
+        return cls.from_dict(parse_json(decode(data, path, "model", ModelError), str(path), ModelError), str(path))
+
+    @classmethod
+    def _from_columns(cls, doc: ModelDocument, edges: Edges) -> "TemporalTaskModel":
+        """The model of a checked document whose edges come as columns (the same model as :meth:`from_dict`)."""
+        model = cls(doc.margin)
+        ids = model._ids([name for name, _ in doc.actions])
+        model._support.add(ids, np.array([support for _, support in doc.actions], dtype=np.int64))
+        a, b = ids[edges.source], ids[edges.target]
+        pair, up = pair_key(np.minimum(a, b), np.maximum(a, b)), a < b
+        model._together.add(pair, edges.together)
+        model._first.add(np.stack([pair * 2, pair * 2 + 1], axis=1).ravel(),
+                         np.where(up[:, None], edges.first, edges.first[:, ::-1]).ravel())
+        r = edges.freq_relation
+        model._freq.add(pair[edges.freq_edge] * _N + np.where(up[edges.freq_edge], r, INVERSE_INDEX[r]), edges.freq_value)
+        model._forbidden = set(doc.forbidden)
+        model._count, model._total, model._peak = doc.count, doc.total, doc.peak
+        model._apply_forbidden()
+        return model

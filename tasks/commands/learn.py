@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     for path in args.inputs:  # read and validate everything before the model changes
         demos += load_bimacs(path, BIMACS_FPS if args.fps is None else args.fps) if args.bimacs else load_demonstrations(path)
     model.update(demos, args.weight)
-    write_output(args.output, model.dumps())
+    write_output(args.output, model.chunks())  # in chunks: the text of millions of edges is never held whole
     print(f"{args.output}: {len(model.actions)} actions from {model.n_demonstrations} demonstrations "
           f"(weight {model.total_weight:g}); added {len(demos)}", file=sys.stderr)
     return 0
