@@ -239,3 +239,17 @@ def test_a_save_that_fails_mid_way_keeps_the_old_file(tmp_path, monkeypatch):
     assert (tmp_path / "m.json").read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == ["m.json"]
 
+
+def test_a_frequency_above_together_cannot_be_told_from_a_recurring_action():
+    # Issue 10 asks to refuse "frequencies above together" where the format allows it. ttm-model/1 keeps no
+    # count of occurrences per demonstration, and an action that recurs relates each occurrence: the file
+    # of a model whose action recurs is, byte for byte, the file of a model where it does not, tampered.
+    once = Demonstration("once", {"l": (Segment(0, 0.5, "lift", "a"),), "r": (Segment(2, 3, "pour", "b"),)})
+    twice = Demonstration("twice", {"l": (Segment(0, 0.5, "lift", "a"), Segment(1, 1.5, "lift", "a")),
+                                    "r": (Segment(2, 3, "pour", "b"),)})
+    honest, recurring = TemporalTaskModel(), TemporalTaskModel()
+    honest.add(once)
+    recurring.add(twice)
+    tampered = _text_edit(honest.dumps(), '"before": 1.0', '"before": 2.0')
+    assert tampered == recurring.dumps() and '"together": 1.0' in tampered
+    assert TemporalTaskModel.from_dict(json.loads(tampered)) == recurring
