@@ -127,12 +127,13 @@ def parse_json(text: str, source: str, error: type[InputError] = InputError) -> 
 
 
 def read_bytes(path: str | os.PathLike, what: str = "file", error: type[InputError] = InputError,
-               limit: int = MAX_BYTES) -> bytes:
-    """The bytes of the regular file ``path``, at most ``limit`` of them.
+               limit: int | None = None) -> bytes:
+    """The bytes of the regular file ``path``, at most ``limit`` of them (default :data:`MAX_BYTES`).
 
     Raises:
         error: ``"<path>: <reason>"`` for a missing, unreadable or too big file, or not a regular file.
     """
+    limit = MAX_BYTES if limit is None else limit
     try:
         mode = os.stat(path).st_mode  # before open(): opening a FIFO would wait for a writer
         if not stat.S_ISREG(mode):
@@ -147,9 +148,9 @@ def read_bytes(path: str | os.PathLike, what: str = "file", error: type[InputErr
     return data
 
 
-def too_big(path: str | os.PathLike, what: str, error: type[InputError] = InputError, limit: int = MAX_BYTES) -> InputError:
-    """The error for a file larger than ``limit`` bytes."""
-    return error(f"{path}: {what} larger than {limit // 2**20} MiB: refused")
+def too_big(path: str | os.PathLike, what: str, error: type[InputError] = InputError, limit: int | None = None) -> InputError:
+    """The error for a file larger than ``limit`` bytes (default :data:`MAX_BYTES`)."""
+    return error(f"{path}: {what} larger than {(MAX_BYTES if limit is None else limit) // 2**20} MiB: refused")
 
 
 def decode(data: bytes, path: str | os.PathLike, what: str = "file", error: type[InputError] = InputError) -> str:

@@ -461,7 +461,7 @@ class TemporalTaskModel:
         if columns is not None:
             return cls._from_columns(*columns)
         if len(data) > MAX_BYTES:
-            raise too_big(path, "model", ModelError)
+            raise too_big(path, "model", ModelError, MAX_BYTES)
         return cls.from_dict(parse_json(decode(data, path, "model", ModelError), str(path), ModelError), str(path))
 
     @classmethod
