@@ -16,6 +16,7 @@ what lies on the way go through the via-points of :mod:`robot_sim.carry`.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 
 import numpy as np
@@ -236,7 +237,8 @@ def plan_lift(robot: Robot, obs: Observation) -> grasping.GraspPlan:
     neighbour: :func:`robot_sim.grasp.grasp_height`). Of the directions the fingers may close along, the
     one whose palm stays clear of the neighbours' tops and of the fixture's walls, and whose pads grip the most of
     the object's height (or, when none does, the one with the least of both in the way) is taken, the
-    object's y side first."""
+    object's y side first; where the palm lies over something higher than its underside, the grasp is raised
+    until the palm clears it (the pads grip higher up, or too little: :func:`fixture_in_the_way`)."""
     options = []
     for k, (grip_yaw, width) in enumerate(grasping.grip_directions(obs.size, obs.yaw, obs.shape)):
         pads = grasping.pad_rectangles(obs.position, grip_yaw, width + OPEN_MARGIN)
@@ -246,9 +248,42 @@ def plan_lift(robot: Robot, obs: Observation) -> grasping.GraspPlan:
         palm = grasping.palm_rectangle(plan.grasp, plan.yaw)
         under = max(robot.top_under(palm, exclude=obs.name), fixture_top_under(robot, palm))
         raised = max(0.0, support - (obs.position[2] - obs.size[2] / 2))  # of the object's height the pads miss
+        above = under + grasping.PALM_CLEARANCE - palm_bottom
+        if under > robot.world.scene.table.height and above > 0:
+            plan = _raised(plan, above)  # the palm clears what lies under it; the pads grip higher up
         options.append((max(0.0, under - palm_bottom) + raised, k, plan))
     assert options, "checked by grasping.envelope"
     return min(options, key=lambda o: (o[0], o[1]))[2]
+
+
+def _raised(plan: grasping.GraspPlan, dz: float) -> grasping.GraspPlan:
+    """``plan`` with the grasp, the approach above it and the lift ``dz`` higher."""
+    up = np.array([0.0, 0.0, dz])
+    return dataclasses.replace(plan, grasp=plan.grasp + up, pregrasp=plan.pregrasp + up, lifted=plan.lifted + up,
+                               depth=plan.depth + dz)
+
+
+#: The least height (m) of an object the pads must cover for a grasp to hold.
+MIN_GRIP = 0.01
+
+
+def fixture_in_the_way(robot: Robot, obs: Observation, plan: grasping.GraspPlan) -> bool:
+    """Whether the fixture (a container's walls) leaves the hand of grasp ``plan`` of the object seen as
+    ``obs`` no way to grip it: with the palm's underside clear of the fixture's top where the palm lies over
+    it, and the open pads' tips clear of it where they do, the pads would cover less than :data:`MIN_GRIP`
+    of the object. Unlike a neighbour, the fixture never moves away: such a grasp is not possible at all."""
+    palm = grasping.palm_rectangle(plan.grasp, plan.yaw)
+    pads = grasping.pad_rectangles(plan.grasp, plan.yaw, plan.width + OPEN_MARGIN)
+    table = robot.world.scene.table.height
+    z = -np.inf
+    palm_top = fixture_top_under(robot, palm)
+    if palm_top > table:
+        z = palm_top + grasping.PALM_CLEARANCE - grasping.PALM_ABOVE_SITE
+    pads_top = max(fixture_top_under(robot, r) for r in pads)
+    if pads_top > table:
+        z = max(z, pads_top + grasping.PAD_TIP_BELOW_SITE + grasping.TIP_CLEARANCE)
+    top = float(obs.position[2] + obs.size[2] / 2)
+    return top - (z - grasping.PAD_TIP_BELOW_SITE) < MIN_GRIP
 
 
 class Lift(Skill):

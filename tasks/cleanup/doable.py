@@ -74,12 +74,15 @@ def doable(structure: TaskStructure, scene_objects: typing.Collection[str], skip
 
 def pick_and_drop(robot: Robot, side: str, obs: Observation, drops: bool = True, q0: np.ndarray | None = None) -> Reach | None:
     """Whether ``side`` can lift the object seen as ``obs`` (the approach over what lies on its way, the grasp
-    and the lift, as :class:`robot_sim.skills.Lift` plans them) and, when it ``drops``, carry it on to the first
+    and the lift, as :class:`robot_sim.skills.Lift` plans them, with the hand clear of the box:
+    :func:`robot_sim.skills.fixture_in_the_way`) and, when it ``drops``, carry it on to the first
     place in the box it reaches (:func:`tasks.cleanup.drop.plan_drop`), starting from posture ``q0`` (default:
     its commanded posture); the reach of the whole (its cost adds up both), None when it cannot."""
     arm = robot.arms[side]
     q = arm.q if q0 is None else q0
     plan = sim_skills.plan_lift(robot, obs)
+    if sim_skills.fixture_in_the_way(robot, obs, plan):
+        return None  # the palm or the pads would land on the box: no arm grasps it there
     start = arm.pose_of(q)[0]
     path = carry_path(robot, start, plan.pregrasp, grasping.PAD_TIP_BELOW_SITE, obs.name) + [plan.grasp, plan.lifted]
     pick = reach(robot.model, arm.scratch, arm.arm, [(p, plan.rot) for p in path], q)

@@ -34,6 +34,9 @@ RELEASE_GAP = 0.005
 SPOT_STEP = 0.01
 SPOT_MARGIN = 0.025
 SPOT_GAP = 0.02
+#: The least gap (m) between a dropped object and a wall parallel to the closing direction: no pad goes
+#: down between them, only the pad's edge where the object is narrower than the pad.
+SPOT_MARGIN_ALONG = 0.01
 #: An object put on what was dropped before needs this share of its footprint on tops level (within
 #: :data:`PILE_LEVEL`, m) with the highest one under it.
 MIN_SUPPORT, PILE_LEVEL = 0.6, 0.01
@@ -63,7 +66,8 @@ def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DRO
     one on, and that drop will need the room).
 
     The gripper turns by the least angle that aligns the object with the box's walls. A place is a point
-    of a grid of :data:`SPOT_STEP` inside the walls (keeping :data:`SPOT_MARGIN` from them); lower is
+    of a grid of :data:`SPOT_STEP` inside the walls (keeping :data:`SPOT_MARGIN` from the walls the open pads
+    go down beside, :data:`SPOT_MARGIN_ALONG` from the others); lower is
     better (the box bottom while there is room, else the lowest of what was dropped before), then nearer
     to the box's corner closest to the shoulder of ``hand`` (None: to the robot), so that the box fills
     from the corner the arm reaches best.
@@ -80,7 +84,12 @@ def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DRO
             options.append((abs(turn), k % 2, gripper_yaw + turn))
         _, odd, yaw = min(options)
         half = half[::-1] if odd else half
-    room = np.maximum(np.asarray(box.inner_size) / 2 - half - SPOT_MARGIN, 0.0)
+    # the open pads go down beside the object's sides across the closing direction, and not beside the others
+    along_y = abs(math.cos(yaw)) >= abs(math.sin(yaw))  # the fingers close along y (top_down: the yawed y axis)
+    margin = np.array([SPOT_MARGIN, SPOT_MARGIN])
+    beyond = max(0.0, grasping.PAD_WIDTH / 2 - half[0 if along_y else 1])  # the pads' edges beyond a narrow object
+    margin[0 if along_y else 1] = SPOT_MARGIN_ALONG + beyond
+    room = np.maximum(np.asarray(box.inner_size) / 2 - half - margin, 0.0)
     corners = [centre + np.array([sx, sy]) * room for sx in (-1, 1) for sy in (-1, 1)]
     base = np.asarray(robot.world.scene.robot.base) if hand is None else robot.data.xpos[robot.world.body(hand[0] + "_shoulder")][:2]
     corner = min(corners, key=lambda c: float(np.linalg.norm(c - base)))

@@ -15,7 +15,10 @@
   The answer is arm choice's own (:func:`tasks.cleanup.doable.pick_and_drop`, asked of the built world
   from the arms' start posture); quick tests of the IK on the robot alone find candidate spots first.
   Excluded, so: layouts with an object that neither arm can both grasp and carry into the empty box (it
-  would need a hand-over), and object sets that need a larger box than one arm reaches over;
+  would need a hand-over), objects the box's walls leave no grasp of (a low object close to a wall, where
+  the 25 cm palm, clear of the rim, would leave the pads less than 1 cm of it:
+  :func:`robot_sim.skills.fixture_in_the_way`), and object sets that need a larger box than one arm
+  reaches over;
 * demonstrations that show random admissible orders (what lies on top first, and what hides an object
   from the head camera before it: the robot has to clear the view before it can take a hidden object),
   with the hands of the person chosen at random: the model abstracts them away.

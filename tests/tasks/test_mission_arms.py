@@ -144,6 +144,16 @@ def test_a_pile_rising_above_the_rim_is_in_the_box():
     assert world.objects_in_box() == ["a", "b"]
 
 
+def _touching(a: set[int], b: set[int], times: list[float]):
+    """An ``on_tick`` observer that records the simulated times at which a geom of ``a`` touches one of ``b``."""
+    def watch(r):
+        for g1, g2 in r.data.contact.geom[: r.data.ncon]:
+            if (g1 in a and g2 in b) or (g2 in a and g1 in b):
+                times.append(r.time)
+
+    return watch
+
+
 def _arm_contacts(robot) -> int:
     """Contacts between a geom of the right arm and one of the left arm now."""
     model, data = robot.model, robot.data
@@ -176,3 +186,61 @@ def test_one_subtask_at_a_time_the_idle_arm_moves_out_of_the_way_of_the_arm_reac
     assert [e.reason for e in result.events] == ["", "", "", ""]  # nothing slipped, nothing failed
     assert robot.world.in_box("glue") and robot.world.in_box("tissues")
     assert sum(touching) == 0  # the arms never touched, as simulated
+
+
+def test_two_objects_fit_side_by_side_where_the_walls_lie_beside_the_fingers_not_across_them():
+    # a box 30 cm long inside; two objects 13 cm long, gripped across their 6 cm side (fingers closing along
+    # y): end to end they need 13 + 1 + 13 cm plus what the walls at both ends need, where no pad goes down
+    # (before: 2.5 cm at each end as across the closing direction, and the second went onto the first)
+    from tasks.cleanup.drop import drop_targets
+    from robot_sim.robot import Grasp
+
+    doc = {
+        "box": {"centre": [0.45, -0.3], "inner_size": [0.30, 0.15], "height": 0.1},
+        "objects": [{"name": "tea", "size": [0.13, 0.06, 0.05], "mass": 0.2, "pose": [0.45, 0.1, 0]}],
+    }
+    robot = Robot(cleanup_world(scene_from_dict(doc, "end to end")))
+    box, table = robot.world.scene.box, robot.world.scene.table
+    floor = table.height + box.wall
+    first = drop_targets(robot, Grasp("jam", 0.03, 0.05, np.zeros(3), (0.13, 0.06, 0.05), "box", 0.0, 0.06), 0.0)[0]
+    robot.placed.append(first.footprint)  # as if the jam lay there
+    second = drop_targets(robot, Grasp("tea", 0.03, 0.05, np.zeros(3), (0.13, 0.06, 0.05), "box", 0.0, 0.06), 0.0)
+    assert second, "no place left"
+    assert second[0].footprint[2] < floor + 0.05 + 0.02  # on the box bottom (released just above it), not on the jam
+    assert abs(second[0].release[0] - first.release[0]) >= 0.13 - 1e-9  # end to end along x
+
+
+def test_a_box_only_a_little_longer_than_the_object_takes_it_with_the_walls_beside_the_fingers_close():
+    # 10 cm long, gripped across its 6 cm side; the box's inner length is 13 cm: 1.5 cm each side, less than
+    # the open pads need across the closing direction, more than they need along it (no pad goes down there)
+    doc = {
+        "box": {"centre": [0.45, -0.3], "inner_size": [0.13, 0.3], "height": 0.1},
+        "objects": [{"name": "tea", "size": [0.10, 0.06, 0.05], "mass": 0.2, "pose": [0.45, 0.0, 0]}],
+    }
+    robot = Robot(cleanup_world(scene_from_dict(doc, "narrow box")))
+    walls = {robot.model.geom(n).id for n in ("box_front", "box_back", "box_left", "box_right")}
+    pads = {p for s in ("right", "left") for p in robot.world.arms[s].pads}
+    touched: list[float] = []
+    result = run_mission(robot.world.scene, lift_drop_demos(["tea"]), robot=robot, on_tick=_touching(walls, pads, touched))
+    assert result.success, result.message
+    assert robot.world.in_box("tea")
+    assert touched == []  # no pad touched a wall, as simulated
+
+
+def test_a_grasp_whose_hand_would_land_on_the_box_rim_is_not_tried():
+    # a low object 8 cm from the box wall at a diagonal yaw (random scene 2039 of the generator of
+    # 2026-12-20 09:00): either way the fingers may close, the 25 cm palm lies over the 10 cm high wall
+    # below its top; before, the arm went down, the hand stalled on the rim and the lift failed unreachable
+    doc = {
+        "box": {"centre": [0.434, -0.143], "inner_size": [0.5316, 0.3323], "height": 0.102},
+        "objects": [{"name": "lentils", "size": [0.0438, 0.0336, 0.0313], "mass": 0.05, "pose": [0.4611, 0.1058, -146.3]}],
+    }
+    robot = Robot(cleanup_world(scene_from_dict(doc, "by the wall")))
+    model = robot.model
+    box = {model.geom(n).id for n in ("box_front", "box_back", "box_left", "box_right", "box_bottom")}
+    arms = {g for s in ("right", "left") for g in range(model.ngeom) if model.geom_bodyid[g] in robot.world.arms[s].bodies}
+    touched: list[float] = []
+    result = run_mission(robot.world.scene, lift_drop_demos(["lentils"]), robot=robot, on_tick=_touching(box, arms, touched))
+    assert not result.success
+    assert {a.reason for a in result.attempts} == {"unreachable by either arm"}  # at once, one clear reason
+    assert touched == []  # no arm touched the box, as simulated
