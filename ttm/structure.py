@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import networkx as nx
+import numpy as np
 
 from ttm.action import Action, main_object
 from ttm.allen import Relation, parse_relation
@@ -36,6 +38,55 @@ class FixedRelation:
 
     def to_dict(self) -> dict[str, str]:
         return {"from": self.source, "relation": self.relation.value, "to": self.target}
+
+
+class ActionPairs(Sequence):
+    """Read-only pairs of action names ``(names[first[k]], names[second[k]])``, a view in the networkx
+    sense: the tuples are made when the pairs are first read (iterated, indexed, compared, printed).
+
+    Step 1 removes the precedence of most pairs of a large unordered task (38,871 of the 44,850 pairs at
+    300 actions in ``benchmarks/bench_core.py``). Making those tuples, and the garbage collections that so
+    many new objects set off, took about half of ``infer`` there, for what only the text output and
+    ``explain`` read. It equals any sequence of the same pairs (a tuple of tuples, as before), and pickles
+    as that tuple.
+    """
+
+    __slots__ = ("_names", "_first", "_second", "_pairs")
+
+    def __init__(self, names: tuple[str, ...], first: np.ndarray, second: np.ndarray):
+        self._names, self._first, self._second = names, first, second
+        self._pairs: tuple[tuple[str, str], ...] | None = None
+
+    def pairs(self) -> tuple[tuple[str, str], ...]:
+        """The pairs as a tuple (made once)."""
+        if self._pairs is None:
+            names = np.empty(len(self._names), dtype=object)
+            names[:] = self._names
+            self._pairs = tuple(zip(names[self._first].tolist(), names[self._second].tolist()))
+        return self._pairs
+
+    def __len__(self) -> int:
+        return len(self._first)
+
+    def __getitem__(self, k):  # type: ignore[override]
+        return self.pairs()[k]
+
+    def __iter__(self):
+        return iter(self.pairs())
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, ActionPairs):
+            return self.pairs() == other.pairs()
+        return self.pairs() == tuple(other) if isinstance(other, (tuple, list)) else NotImplemented
+
+    def __hash__(self) -> int:
+        return hash(self.pairs())
+
+    def __repr__(self) -> str:
+        return repr(self.pairs())
+
+    def __reduce__(self):
+        return tuple, (self.pairs(),)
 
 
 def subtask_kind(n_threads: int) -> str:
@@ -139,13 +190,14 @@ class TaskStructure:
         subtasks: in the most often demonstrated order (which respects the precedence).
         precedence: ``(a, b)`` subtask-id pairs meaning a before b, as the transitive reduction.
         left_out: actions inference did not use, with the reason (too little support, ...).
-        removed_precedences: action pairs whose contradictory precedence step 1 removed.
+        removed_precedences: action pairs whose contradictory precedence step 1 removed (a tuple of pairs,
+            or inference's :class:`ActionPairs`, which equals it).
     """
 
     subtasks: tuple[Subtask, ...]
     precedence: tuple[tuple[str, str], ...] = ()
     left_out: tuple[tuple[str, str], ...] = ()
-    removed_precedences: tuple[tuple[str, str], ...] = field(default=(), compare=False)
+    removed_precedences: Sequence[tuple[str, str]] = field(default=(), compare=False)
 
     def subtask(self, key: str) -> Subtask:
         """The subtask whose id or name is ``key``.

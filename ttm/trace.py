@@ -8,13 +8,13 @@ The results are produced by the step functions of :mod:`ttm.inference` and hold 
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
-from typing import TYPE_CHECKING, Mapping
+from typing import TYPE_CHECKING, Mapping, Sequence
 
 import numpy as np
 
 from ttm.allen import RELATIONS, Relation
 from ttm.errors import InputError
-from ttm.structure import FixedRelation, TaskStructure
+from ttm.structure import ActionPairs, FixedRelation, TaskStructure
 
 if TYPE_CHECKING:
     from ttm.inference import InferenceParams
@@ -67,12 +67,10 @@ class Precedences:
             if isinstance(value, np.ndarray):
                 value.flags.writeable = False
 
-    def removed_pairs(self) -> tuple[tuple[str, str], ...]:
-        """The action pairs whose precedence was removed, each once (``a`` sorts before ``b``)."""
-        names = np.empty(len(self.actions), dtype=object)
-        names[:] = self.actions
+    def removed_pairs(self) -> ActionPairs:
+        """The action pairs whose precedence was removed, each once (``a`` sorts before ``b``), as a view."""
         rows, cols = np.nonzero(np.triu(self.removed, 1))  # row by row: in the order of the names
-        return tuple(zip(names[rows].tolist(), names[cols].tolist()))
+        return ActionPairs(self.actions, rows, cols)
 
 
 @dataclass(frozen=True)
@@ -204,7 +202,7 @@ class StepsSummary:
 
     actions: tuple[str, ...]
     precedence_pairs: int
-    removed: tuple[tuple[str, str], ...]
+    removed: Sequence[tuple[str, str]]
     threads: tuple[tuple[str, ...], ...]
     meets: tuple[FixedRelation, ...]
     concurrency: tuple[FixedRelation, ...]
