@@ -45,9 +45,11 @@ class Action:
     @classmethod
     def parse(cls, name: str) -> "Action":
         """The action named ``name``: ``"lift soy_milk"`` -> ``Action("lift", "soy_milk")``, ``"idle"`` ->
-        ``Action("idle")`` (the object is everything after the first space)."""
-        verb, _, obj = name.partition(" ")
-        return cls(verb, obj or None)
+        ``Action("idle")`` (the object is everything after the first space).
+
+        Actions are frozen, so one is made per name and reused (inference parses every name of a
+        component at each run)."""
+        return _parse(cls, name)
 
     def __str__(self) -> str:
         return action_name(self.verb, self.object)
@@ -56,6 +58,12 @@ class Action:
         if not isinstance(other, Action):
             return NotImplemented
         return (self.verb, self.object or "") < (other.verb, other.object or "")
+
+
+@functools.lru_cache(maxsize=65_536)
+def _parse(cls: type[Action], name: str) -> Action:
+    verb, _, obj = name.partition(" ")
+    return cls(verb, obj or None)
 
 
 def action_name(verb: str, obj: str | None) -> str:

@@ -62,3 +62,11 @@ def test_formats_still_hold_names():
     structure = infer(model)
     again = TaskStructure.from_dict(json.loads(json.dumps(structure.to_dict())))
     assert again == structure and {s.object for s in again.subtasks} <= {"milk", "bowl"}
+
+
+def test_parse_makes_one_action_per_name_and_still_refuses_bad_names():
+    assert Action.parse("pour milk") is Action.parse("pour milk") == Action("pour", "milk")
+    assert Action.parse("idle") is Action.parse("idle") and Action.parse("idle").object is None
+    for _ in range(2):  # a refusal is not remembered as an action
+        with pytest.raises(ValueError, match="verb"):
+            Action.parse(" milk")
