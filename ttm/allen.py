@@ -50,7 +50,7 @@ class Relation(enum.Enum):
     @property
     def index(self) -> int:
         """Position of the relation in :data:`RELATIONS` (the column of frequency arrays)."""
-        return _INDEX[self]
+        return self._position  # set once below: no dict lookup, whose Enum.__hash__ is Python code
 
     @property
     def inverse(self) -> "Relation":
@@ -67,7 +67,9 @@ class Relation(enum.Enum):
 
 
 RELATIONS: tuple[Relation, ...] = tuple(Relation)
-_INDEX = {r: i for i, r in enumerate(RELATIONS)}
+for _i, _r in enumerate(RELATIONS):
+    _r._position = _i
+del _i, _r
 INVERSE_INDEX = np.array([7, 8, 9, 10, 11, 12, 6, 0, 1, 2, 3, 4, 5])
 """``INVERSE_INDEX[i]`` is the index of the inverse of relation ``i``."""
 
