@@ -75,7 +75,8 @@ def read_json(path: str | os.PathLike, what: str, error: type[Exception]) -> Any
         if not stat.S_ISREG(os.stat(path).st_mode):  # before open(): a FIFO would wait for a writer
             raise error(f"{path}: cannot read {what}: not a regular file")
         with open(path, "rb") as f:
-            data = f.read(MAX_BYTES + 1)
+            # f.read(n) allocates n bytes first: ask for what the file holds (and one more, should it grow)
+            data = f.read(min(os.fstat(f.fileno()).st_size, MAX_BYTES) + 1)
     except OSError as e:
         raise error(f"{path}: cannot read {what}: {e.strerror or e}") from None
     if len(data) > MAX_BYTES:

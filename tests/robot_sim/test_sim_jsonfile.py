@@ -2,6 +2,7 @@
 documents are refused by both, with the same reasons."""
 
 import math
+import tracemalloc
 
 import pytest
 
@@ -73,3 +74,17 @@ def test_huge_integers_are_refused_without_converting_them(tmp_path, module, dig
         _read(module, tmp_path / "f.json")
     with pytest.raises(module.Invalid, match="got an integer of about 5001 digits"):
         module.number(10**5000, "x")
+
+
+@pytest.mark.parametrize("module", [reader, scene_reader], ids=["ttm.files", "robot_sim.jsonfile"])
+def test_a_small_file_is_read_without_reserving_the_size_limit(tmp_path, module):
+    # f.read(n) allocates n bytes before reading: a reader that asks for its whole limit (16+ MiB) per small
+    # scene multiplies memory by the number of files read at once
+    (tmp_path / "f.json").write_text('{"a": [1, 2, 3]}')
+    tracemalloc.start()
+    try:
+        assert _read(module, tmp_path / "f.json") == {"a": [1, 2, 3]}
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 2**20
