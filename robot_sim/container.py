@@ -1,8 +1,10 @@
 """One judgement of "in the box", used by the drop (what the robot sees) and by the mission (ground truth).
 
 An object is in the box when it rests inside the box's inner walls: its footprint lies within them (a
-wall's thickness of slack, so that one leaning against a wall counts), and it is supported by the box
-bottom or, through contacts, by objects that are in the box themselves (a pile may rise above the rim).
+wall's thickness of slack, so that one leaning against a wall counts), it is still (an object sliding off
+a pile or tipping over a rim is not in the box yet, whatever its position says at that instant), and it
+is supported by the box bottom or, through contacts, by objects that are in the box themselves (a pile
+may rise above the rim).
 """
 
 from __future__ import annotations
@@ -14,6 +16,8 @@ import numpy as np
 
 from robot_sim.scene import Box
 
+#: An object moving faster than this (m/s of its origin) or turning faster than this (rad/s) is not still.
+REST_SPEED, REST_SPIN = 0.01, 0.2
 #: Sample points on a cylinder's rim for its footprint.
 _RIM = np.linspace(0, 2 * np.pi, 12, endpoint=False)
 
@@ -36,6 +40,13 @@ def within_walls(box: Box, corners: np.ndarray) -> bool:
     return bool(np.all(d <= limit))
 
 
+def still(model: mujoco.MjModel, data: mujoco.MjData, body: int) -> bool:
+    """Whether body ``body`` moves slower than :data:`REST_SPEED` and turns slower than :data:`REST_SPIN`."""
+    velocity = np.zeros(6)  # (angular, linear), in the world frame, at the body's origin
+    mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, body, velocity, 0)
+    return bool(np.linalg.norm(velocity[3:]) < REST_SPEED and np.linalg.norm(velocity[:3]) < REST_SPIN)
+
+
 def touching(model: mujoco.MjModel, data: mujoco.MjData) -> dict[int, set[int]]:
     """Body -> the bodies it is in contact with now."""
     out: dict[int, set[int]] = {}
@@ -47,12 +58,12 @@ def touching(model: mujoco.MjModel, data: mujoco.MjData) -> dict[int, set[int]]:
 
 
 def resting(model: mujoco.MjModel, data: mujoco.MjData, box: Box, inside: typing.Mapping[str, bool]) -> set[str]:
-    """The objects (of ``inside``: name -> footprint within the walls) that rest in the box: inside, and
-    supported by the box bottom or by objects resting in the box, through contacts."""
+    """The objects (of ``inside``: name -> footprint within the walls) that rest in the box: inside, still,
+    and supported by the box bottom or by objects resting in the box, through contacts."""
     box_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "box")
     contacts = touching(model, data)
     body = {name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name) for name in inside}
-    candidates = {name for name, ok in inside.items() if ok}
+    candidates = {name for name, ok in inside.items() if ok and still(model, data, body[name])}
     rest = {n for n in candidates if box_body in contacts.get(body[n], ())}
     grew = True
     while grew:  # a pile: supported by what is supported

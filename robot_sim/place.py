@@ -5,7 +5,7 @@ The skill chooses nothing for the task: the places come from the caller, best fi
 given to :class:`Place` or from a subclass' :meth:`Place.candidates` (asked again on every re-aim, so that it
 can answer from the world as it is then). A task's placing skill (a drop into a container of the task's
 arena, in the task layer) is such a subclass, and says with :meth:`Place._settled` whether the object
-ended where it should.
+ended where it should, asked once the released object is still (or after :data:`SETTLE_WAIT`).
 """
 
 from __future__ import annotations
@@ -29,6 +29,9 @@ from robot_sim.skills import APPROACH_HEIGHT, SPEED_LOWER, Skill
 RELEASE_OPENING = 0.02
 #: Simulated seconds the open hand waits before it retreats.
 RELEASE_TIME = 0.4
+#: After the retreat, the skill waits up to this many simulated seconds for the released object to be still
+#: before it judges where the object ended (it may still slide off a pile or tip over a rim).
+SETTLE_WAIT = 1.0
 #: A carry that stalls short of its place aims again at another place this many times before it fails.
 REAIMS = 2
 #: A place within this distance (m) of a release position tried before counts as tried.
@@ -94,7 +97,8 @@ class Place(Skill):
         return self.targets
 
     def _settled(self) -> str:
-        """Called after the release and retreat: why the object did not end where it should ('' when it did)."""
+        """Called after the release and retreat, once the object is still (or :data:`SETTLE_WAIT` has passed):
+        why the object did not end where it should ('' when it did)."""
         return ""
 
     def _start(self) -> None:
@@ -160,6 +164,11 @@ class Place(Skill):
         self.robot.send_home(self.hand, carry_path(self.robot, pos, park, grasping.PAD_TIP_BELOW_SITE, ""), rot)
         if self.cause:
             self._fail(self.cause)
+            return
+        self._enter("settle")
+
+    def _settle(self) -> None:
+        if self._in_phase() < SETTLE_WAIT and not self.robot.world.still(self.object):
             return
         missed = self._settled()
         if missed:

@@ -102,6 +102,10 @@ class World:
         """Ground-truth centre of body ``name``."""
         return self.data.xpos[self.body(name)].copy()
 
+    def still(self, name: str) -> bool:
+        """Whether object ``name`` is at rest (:func:`robot_sim.container.still`)."""
+        return container.still(self.model, self.data, self.body(name))
+
     def in_box(self, name: str) -> bool:
         """Whether object ``name`` rests in the box (:mod:`robot_sim.container`'s judgement, on ground truth)."""
         return name in self.objects_in_box()

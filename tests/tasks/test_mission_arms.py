@@ -11,7 +11,7 @@ from robot_sim import skills
 from robot_sim.robot import Robot
 from robot_sim.scene import scene_from_dict
 from robot_sim.skills import Status
-from tasks.cleanup import DEMONSTRATIONS, SCENE
+from tasks.cleanup import DEMONSTRATIONS, SCENE, random_scene
 from tasks.cleanup.arena import cleanup_world
 from tasks.cleanup.mission import run_mission
 from tests.tasks.mission_demos import lift_drop_demos
@@ -142,6 +142,38 @@ def test_a_pile_rising_above_the_rim_is_in_the_box():
     world.step(500)
     assert world.position("b")[2] + 0.025 > table + world.scene.box.height
     assert world.objects_in_box() == ["a", "b"]
+
+
+def test_an_object_sliding_over_the_box_bottom_is_in_the_box_only_once_it_is_still():
+    doc = {
+        "box": {"centre": [0.4, -0.3], "inner_size": [0.3, 0.3], "height": 0.06},
+        "objects": [{"name": "a", "size": [0.06, 0.06, 0.05], "mass": 0.2, "pose": [0.45, 0.2, 0]}],
+    }
+    world = cleanup_world(scene_from_dict(doc, "sliding"))
+    body = world.body("a")
+    adr = world.model.jnt_qposadr[world.model.body_jntadr[body]]
+    dof = world.model.jnt_dofadr[world.model.body_jntadr[body]]
+    world.data.qpos[adr : adr + 7] = [0.34, -0.3, world.scene.table.height + world.scene.box.wall + 0.026, 1, 0, 0, 0]
+    world.data.qvel[:] = 0
+    world.data.qvel[dof] = 0.5  # sliding towards the far wall
+    world.step(2)
+    sliding = world.objects_in_box()
+    start = world.position("a")
+    world.step(1000)
+    assert not sliding and np.linalg.norm(world.position("a") - start) > 0.01  # it was moving, and inside
+    assert world.still("a") and world.objects_in_box() == ["a"]
+
+
+def test_a_drop_that_misses_is_not_done_and_a_mission_never_reports_all_done_with_an_object_out():
+    # random scene 5091 (4 objects): the bowl, dropped on a pile, lay there for half a second and then slid
+    # off onto the rim; the selector took the momentary position for done ("all 4 subtasks done", success
+    # false). The judgement waits for the object to be still, so the drop fails and the bowl is tried again.
+    rs = random_scene(5091, objects=4)
+    result = run_mission(rs.scene, rs.demonstrations)
+    bowl = [a for a in result.history if a.child == "bowl"]
+    assert bowl[0].status == "failure" and bowl[0].reason == "missed the box" and len(bowl) > 1
+    assert result.success == (set(result.completed) >= set(rs.scene.names))
+    assert set(result.completed) & set(rs.scene.names) <= set(result.objects_in_box)
 
 
 def _touching(a: set[int], b: set[int], times: list[float]):
