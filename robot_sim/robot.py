@@ -70,6 +70,7 @@ class Robot:
         self.dropped: list[str] = []
         self.placed: list[tuple[np.ndarray, np.ndarray, float]] = []
         self._homing: set[str] = set()
+        self._parked: dict[str, tuple[tuple, float]] = {}
         self._robot_bodies = frozenset().union(*(a.bodies for a in world.arms.values()))
         self._shoulders = {s: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, s[0] + "_shoulder") for s in SIDES}
 
@@ -136,6 +137,25 @@ class Robot:
             if obs.visible and rects_overlap(rect, ((obs.position[0], obs.position[1]), (obs.size[0], obs.size[1]), obs.yaw)):
                 top = max(top, float(obs.position[2] + obs.size[2] / 2))
         return top
+
+    def parked_hand(self, side: str) -> tuple[tuple, float]:
+        """Where hand ``side`` (palm and fingers) is at its park posture: its outline on the table
+        (``((x, y), (sx, sy), 0)``, the bounds of its geoms) and its lowest point (z). What is put under a
+        parked hand must stay lower, or the hand meets it on its way home."""
+        if side not in self._parked:
+            arm = self.arms[side]
+            arm.pose_of(arm.arm.park)  # the park posture, on the arm's scratch data
+            hand = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, side[0] + "_hand")
+            bodies = {hand} | {b for b in arm.arm.bodies if self.model.body_parentid[b] == hand}
+            lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+            for g in np.flatnonzero(np.isin(self.model.geom_bodyid, list(bodies))):
+                xmat = arm.scratch.geom_xmat[g].reshape(3, 3)
+                centre = arm.scratch.geom_xpos[g] + xmat @ self.model.geom_aabb[g, :3]
+                half = np.abs(xmat) @ self.model.geom_aabb[g, 3:]
+                lo, hi = np.minimum(lo, centre - half), np.maximum(hi, centre + half)
+            centre, size = (lo[:2] + hi[:2]) / 2, hi[:2] - lo[:2]
+            self._parked[side] = (((float(centre[0]), float(centre[1])), (float(size[0]), float(size[1])), 0.0), float(lo[2]))
+        return self._parked[side]
 
     def _geom(self, name: str) -> int:
         return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, name)

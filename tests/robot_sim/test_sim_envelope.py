@@ -42,8 +42,13 @@ def test_objects_in_the_envelope_are_lifted_and_dropped_into_the_box(obj, pose):
     assert robot.world.position("item")[2] > start[2] + 0.02 and not robot.supported("item")
     drop = Drop(robot, "item")
     assert skills.run(robot, drop) is Status.SUCCESS, drop.reason
+    for _ in range(400):  # the arm goes home past what it dropped (a tall object near its park once met it)
+        robot.tick()
+        if not robot.going_home(drop.hand):
+            break
     for _ in range(25):
         robot.tick()
+    assert not robot.going_home(drop.hand)
     assert robot.world.objects_in_box() == ["item"] and robot.held == {}
 
 
