@@ -1,10 +1,11 @@
 """One judgement of "in the box", used by the drop (what the robot sees) and by the mission (ground truth).
 
 An object is in the box when it rests inside the box's inner walls: its footprint lies within them (a
-wall's thickness of slack, so that one leaning against a wall counts), it is still (an object sliding off
-a pile or tipping over a rim is not in the box yet, whatever its position says at that instant), and it
-is supported by the box bottom or, through contacts, by objects that are in the box themselves (a pile
-may rise above the rim).
+wall's thickness of slack, so that one leaning against a wall counts), and it is supported by the box
+bottom or, through contacts, by objects that are in the box themselves (a pile may rise above the rim).
+The judgement changes when the object is still: one sliding off a pile or tipping over a rim is not in
+the box yet, whatever its position says at that instant, and one that was in the box and is rocking after
+a knock stays in while it is inside the walls and supported.
 """
 
 from __future__ import annotations
@@ -57,13 +58,15 @@ def touching(model: mujoco.MjModel, data: mujoco.MjData) -> dict[int, set[int]]:
     return out
 
 
-def resting(model: mujoco.MjModel, data: mujoco.MjData, box: Box, inside: typing.Mapping[str, bool]) -> set[str]:
-    """The objects (of ``inside``: name -> footprint within the walls) that rest in the box: inside, still,
-    and supported by the box bottom or by objects resting in the box, through contacts."""
+def resting(model: mujoco.MjModel, data: mujoco.MjData, box: Box, inside: typing.Mapping[str, bool],
+            was: typing.Collection[str] = ()) -> set[str]:
+    """The objects (of ``inside``: name -> footprint within the walls) that rest in the box: inside, still
+    or resting before (``was``: the last judgement), and supported by the box bottom or by objects resting in
+    the box, through contacts."""
     box_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "box")
     contacts = touching(model, data)
     body = {name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name) for name in inside}
-    candidates = {name for name, ok in inside.items() if ok and still(model, data, body[name])}
+    candidates = {name for name, ok in inside.items() if ok and (name in was or still(model, data, body[name]))}
     rest = {n for n in candidates if box_body in contacts.get(body[n], ())}
     grew = True
     while grew:  # a pile: supported by what is supported

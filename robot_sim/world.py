@@ -61,6 +61,7 @@ class World:
         self.on_step = list(on_step)
         self.model = build_spec(scene, fixtures).compile()
         self.data = mujoco.MjData(self.model)
+        self._resting: set[str] = set()  # the last judgement of objects_in_box
         self.arms: dict[str, ArmIndex] = {side: arm_index(self.model, side) for side in SIDES}
         mujoco.mj_resetDataKeyframe(self.model, self.data, key_id(self.model, PARK))  # the objects as placed
         for side, arm in self.arms.items():
@@ -111,14 +112,15 @@ class World:
         return name in self.objects_in_box()
 
     def objects_in_box(self) -> list[str]:
-        """The scene's objects now resting in the box, in scene order."""
+        """The scene's objects now resting in the box, in scene order (an object that moves keeps the
+        judgement it had when last still, while it stays inside the walls and supported)."""
         inside = {}
         for o in self.scene.objects:
             b = self.body(o.name)
             corners = container.footprint(self.data.xpos[b], self.data.xmat[b].reshape(3, 3), np.array(o.size), o.shape)
             inside[o.name] = container.within_walls(self.scene.box, corners)
-        rest = container.resting(self.model, self.data, self.scene.box, inside)
-        return [n for n in self.scene.names if n in rest]
+        self._resting = container.resting(self.model, self.data, self.scene.box, inside, self._resting)
+        return [n for n in self.scene.names if n in self._resting]
 
 
 @dataclass(frozen=True)

@@ -57,4 +57,4 @@ def in_box(robot: Robot, name: str, released: tuple[np.ndarray, float, np.ndarra
     box = robot.world.scene.box
     inside = {n: True for n in robot.dropped if n != name}
     inside[name] = container.within_walls(box, container.footprint(np.asarray(centre), rot, np.asarray(size), shape))
-    return name in container.resting(robot.model, robot.data, box, inside)
+    return name in container.resting(robot.model, robot.data, box, inside, was=set(robot.dropped) - {name})

@@ -144,17 +144,23 @@ def test_a_pile_rising_above_the_rim_is_in_the_box():
     assert world.objects_in_box() == ["a", "b"]
 
 
-def test_an_object_sliding_over_the_box_bottom_is_in_the_box_only_once_it_is_still():
+def _one_object_in_box(size, box_height, xy):
+    """A world with one object ``a`` of ``size`` put on the bottom of a 30 x 30 cm box at ``xy``, without
+    velocity; returns the world, the object's body and its first dof."""
     doc = {
-        "box": {"centre": [0.4, -0.3], "inner_size": [0.3, 0.3], "height": 0.06},
-        "objects": [{"name": "a", "size": [0.06, 0.06, 0.05], "mass": 0.2, "pose": [0.45, 0.2, 0]}],
+        "box": {"centre": [0.4, -0.3], "inner_size": [0.3, 0.3], "height": box_height},
+        "objects": [{"name": "a", "size": list(size), "mass": 0.3, "pose": [0.45, 0.2, 0]}],
     }
-    world = cleanup_world(scene_from_dict(doc, "sliding"))
+    world = cleanup_world(scene_from_dict(doc, "one object"))
     body = world.body("a")
     adr = world.model.jnt_qposadr[world.model.body_jntadr[body]]
-    dof = world.model.jnt_dofadr[world.model.body_jntadr[body]]
-    world.data.qpos[adr : adr + 7] = [0.34, -0.3, world.scene.table.height + world.scene.box.wall + 0.026, 1, 0, 0, 0]
+    world.data.qpos[adr : adr + 7] = [*xy, world.scene.table.height + world.scene.box.wall + size[2] / 2 + 0.001, 1, 0, 0, 0]
     world.data.qvel[:] = 0
+    return world, body, world.model.jnt_dofadr[world.model.body_jntadr[body]]
+
+
+def test_an_object_sliding_over_the_box_bottom_is_in_the_box_only_once_it_is_still():
+    world, _, dof = _one_object_in_box((0.06, 0.06, 0.05), 0.06, (0.34, -0.3))
     world.data.qvel[dof] = 0.5  # sliding towards the far wall
     world.step(2)
     sliding = world.objects_in_box()
@@ -162,6 +168,33 @@ def test_an_object_sliding_over_the_box_bottom_is_in_the_box_only_once_it_is_sti
     world.step(1000)
     assert not sliding and np.linalg.norm(world.position("a") - start) > 0.01  # it was moving, and inside
     assert world.still("a") and world.objects_in_box() == ["a"]
+
+
+def test_an_object_rocking_after_a_knock_stays_in_the_box_and_one_knocked_out_leaves_it():
+    world, body, dof = _one_object_in_box((0.06, 0.1, 0.22), 0.1, (0.4, -0.3))
+    world.step(500)
+    assert world.objects_in_box() == ["a"]
+    seen = []
+    for i in range(300):
+        world.data.xfrc_applied[body, 3] = 0.3 if i < 10 else 0.0  # a knock about x for 20 ms: it rocks on its edge
+        world.step(2)
+        seen.append((world.still("a"), world.objects_in_box() == ["a"]))
+    assert sum(not still for still, _ in seen) > 20 and all(inside for _, inside in seen)
+    assert world.still("a")
+    world.data.qvel[dof : dof + 3] = [0.0, 1.2, 1.5]  # thrown over the wall: out as soon as it leaves
+    world.step(2)
+    assert not world.objects_in_box()
+    world.step(2000)
+    assert world.still("a") and not world.objects_in_box() and world.position("a")[1] > -0.3 + 0.15 + world.scene.box.wall
+
+
+def test_a_mission_judges_an_object_rocking_after_a_knock_by_where_it_settles():
+    # random scene 723564392 (2 objects; record 233 of the 1,000-scene sweep): the hand going home after the
+    # second drop grazes the first object, a 22 cm box standing in a 10.6 cm box, which rocks and settles
+    # where it was; the mission ended while it rocked and judged it out ("all 2 subtasks done", success false)
+    rs = random_scene(723564392, objects=2)
+    result = run_mission(rs.scene, rs.demonstrations)
+    assert result.success and set(result.objects_in_box) == set(rs.scene.names)
 
 
 def test_a_drop_that_misses_is_not_done_and_a_mission_never_reports_all_done_with_an_object_out():
