@@ -16,12 +16,16 @@ import numpy as np
 
 from robot_sim import ik
 from robot_sim.arm import SIDES, ArmIndex, arm_index
+from robot_sim.geometry import Rect, rects_overlap
 
 Pose = tuple[np.ndarray, np.ndarray]
 #: Joint-limit margin (rad) below which the cost grows: a posture near a limit leaves no room to correct.
 LIMIT_MARGIN = 0.3
 #: Weight of the joint-limit term against the joint travel (rad) in the cost.
 LIMIT_WEIGHT = 2.0
+#: What stands under a parked hand keeps this far (m) below the hand's lowest point, within this margin (m)
+#: round the hand's outline: the hand comes down there on its way home.
+PARK_CLEARANCE, PARK_MARGIN = 0.01, 0.03
 
 
 @dataclass(frozen=True)
@@ -59,6 +63,29 @@ def reach(model: mujoco.MjModel, scratch: mujoco.MjData, arm: ArmIndex, poses: t
         q = result.q
     margin = float(np.min(np.minimum(q - arm.lower, arm.upper - q)))
     return Reach(arm.side, True, travel + LIMIT_WEIGHT * max(0.0, LIMIT_MARGIN - margin) / LIMIT_MARGIN, q)
+
+
+def parked_hand(model: mujoco.MjModel, scratch: mujoco.MjData, arm: ArmIndex) -> tuple[Rect, float]:
+    """Where ``arm``'s hand (palm and fingers) is at its park posture: its outline on the table (``((x, y),
+    (sx, sy), 0)``, the bounds of its geoms) and its lowest point (z); computed on ``scratch``."""
+    ik.forward(model, scratch, arm, arm.park)
+    hand = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, arm.side[0] + "_hand")
+    bodies = [hand] + [b for b in arm.bodies if model.body_parentid[b] == hand]
+    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+    for g in np.flatnonzero(np.isin(model.geom_bodyid, bodies)):
+        xmat = scratch.geom_xmat[g].reshape(3, 3)
+        centre = scratch.geom_xpos[g] + xmat @ model.geom_aabb[g, :3]
+        half = np.abs(xmat) @ model.geom_aabb[g, 3:]
+        lo, hi = np.minimum(lo, centre - half), np.maximum(hi, centre + half)
+    centre, size = (lo[:2] + hi[:2]) / 2, hi[:2] - lo[:2]
+    return ((float(centre[0]), float(centre[1])), (float(size[0]), float(size[1])), 0.0), float(lo[2])
+
+
+def under_parked_hand(parked: tuple[Rect, float], rect: Rect, top: float) -> bool:
+    """Whether something with footprint ``rect`` and top ``top`` (z) stands in the way of the parked hand
+    ``parked`` (:func:`parked_hand`), with :data:`PARK_CLEARANCE` below it and :data:`PARK_MARGIN` round it."""
+    (centre, (sx, sy), yaw), low = parked
+    return top > low - PARK_CLEARANCE and rects_overlap(rect, (centre, (sx + 2 * PARK_MARGIN, sy + 2 * PARK_MARGIN), yaw))
 
 
 class ReachModel:

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from robot_sim import reach
 from robot_sim.arm import SIDES
 from robot_sim.control import ArmController
 from robot_sim.geometry import rects_overlap
@@ -139,22 +140,12 @@ class Robot:
         return top
 
     def parked_hand(self, side: str) -> tuple[tuple, float]:
-        """Where hand ``side`` (palm and fingers) is at its park posture: its outline on the table
-        (``((x, y), (sx, sy), 0)``, the bounds of its geoms) and its lowest point (z). What is put under a
-        parked hand must stay lower, or the hand meets it on its way home."""
+        """Where hand ``side`` is at its park posture: its outline on the table and its lowest point
+        (:func:`robot_sim.reach.parked_hand`). What is put under a parked hand must stay lower, or the hand
+        meets it on its way home."""
         if side not in self._parked:
             arm = self.arms[side]
-            arm.pose_of(arm.arm.park)  # the park posture, on the arm's scratch data
-            hand = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, side[0] + "_hand")
-            bodies = {hand} | {b for b in arm.arm.bodies if self.model.body_parentid[b] == hand}
-            lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
-            for g in np.flatnonzero(np.isin(self.model.geom_bodyid, list(bodies))):
-                xmat = arm.scratch.geom_xmat[g].reshape(3, 3)
-                centre = arm.scratch.geom_xpos[g] + xmat @ self.model.geom_aabb[g, :3]
-                half = np.abs(xmat) @ self.model.geom_aabb[g, 3:]
-                lo, hi = np.minimum(lo, centre - half), np.maximum(hi, centre + half)
-            centre, size = (lo[:2] + hi[:2]) / 2, hi[:2] - lo[:2]
-            self._parked[side] = (((float(centre[0]), float(centre[1])), (float(size[0]), float(size[1])), 0.0), float(lo[2]))
+            self._parked[side] = reach.parked_hand(self.model, arm.scratch, arm.arm)
         return self._parked[side]
 
     def _geom(self, name: str) -> int:

@@ -21,6 +21,7 @@ import numpy as np
 from robot_sim import grasp as grasping
 from robot_sim.geometry import rects_overlap
 from robot_sim.place import PlaceTarget, Place, plan_place
+from robot_sim.reach import under_parked_hand
 from robot_sim.reasons import MISSED_BOX
 from robot_sim.robot import Grasp, Robot
 from tasks.cleanup.arena import in_box
@@ -43,9 +44,6 @@ MIN_SUPPORT, PILE_LEVEL = 0.6, 0.01
 #: A spot where the palm, clearing what lies beside it, would release the object this much (m) higher than
 #: the rim and the pile under it allow is not used.
 MAX_EXTRA_FALL = 0.03
-#: A place whose object would rise higher than this (m) under a parked hand, or within
-#: :data:`PARK_MARGIN` (m) of its outline, is not used: the hand goes down there on its way home.
-PARK_CLEARANCE, PARK_MARGIN = 0.01, 0.03
 #: How many places in the box a drop tries (best first, this far apart, m) before it fails ``unreachable``.
 DROP_CANDIDATES, SPOT_SPREAD = 24, 0.04
 #: The whole drop fails with ``timeout`` after this many simulated seconds.
@@ -73,8 +71,8 @@ def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DRO
     go down beside, :data:`SPOT_MARGIN_ALONG` from the others); lower is
     better (the box bottom while there is room, else the lowest of what was dropped before), then nearer
     to the box's corner closest to the shoulder of ``hand`` (None: to the robot), so that the box fills
-    from the corner the arm reaches best. No place puts the object's top within :data:`PARK_CLEARANCE` of
-    a parked hand (:meth:`robot_sim.robot.Robot.parked_hand`) over it: an arm going home would knock it.
+    from the corner the arm reaches best. No place puts the object under a parked hand
+    (:func:`robot_sim.reach.under_parked_hand`): an arm going home would knock it.
     """
     box, table = robot.world.scene.box, robot.world.scene.table
     centre = np.asarray(box.centre)
@@ -117,7 +115,6 @@ def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DRO
     tops = [((pc[0], pc[1]), (2 * ph[0], 2 * ph[1]), 0.0, top) for pc, ph, top in robot.placed]
     rim_release = table.height + box.height + RIM_CLEARANCE - grasping.PALM_ABOVE_SITE
     parked = [robot.parked_hand(side) for side in robot.arms]
-    parked = [((c, (sx + 2 * PARK_MARGIN, sy + 2 * PARK_MARGIN), r), bottom - PARK_CLEARANCE) for (c, (sx, sy), r), bottom in parked]
     targets: list[DropTarget] = []
     for _, spot, floor in ranked:
         if any(np.linalg.norm(spot - t.release[:2]) < SPOT_SPREAD for t in targets):
@@ -132,7 +129,7 @@ def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DRO
             continue  # released that high above the pile it would fall too far and might tip over
         release_z = max(release_z, palm_z)
         top = release_z - grip.depth + grip.height
-        if any(top > low and rects_overlap(((spot[0], spot[1]), tuple(2 * half), 0.0), outline) for outline, low in parked):
+        if any(under_parked_hand(hand, ((spot[0], spot[1]), tuple(2 * half), 0.0), top) for hand in parked):
             continue  # a parked hand would come down on it
         targets.append(DropTarget(release=np.array([spot[0], spot[1], release_z]), yaw=float(yaw),
                                   footprint=(spot, half + SPOT_GAP / 2, top)))
