@@ -19,7 +19,8 @@ raised until the thread's next action: the holding hand of a bimanual subtask) a
 Arms are chosen at run time (:class:`ArmChooser`, given to each thread's :class:`bt_nodes.HandSlot` as its
 ``rank``): when a thread starts, each arm is asked whether its IK reaches the grasp (approach, grasp, lift)
 and, for a thread that drops the object, the carry and the release over the box; the able arms are taken
-cheapest first (joint travel, joint-limit margin). An arm that failed ``unreachable`` on an object is not
+cheapest first (joint travel, joint-limit margin), an arm that failed ``unreachable`` on the object after
+one that has not. An arm that failed ``unreachable`` on an object :data:`UNREACHABLE_TRIES` times is not
 asked again for it until something has been dropped (the world changed); when no arm is left the thread
 fails at once with ``unreachable by either arm``.
 """
@@ -50,6 +51,10 @@ RECHECK = 0.1
 #: Simulated seconds a claim waits for the other arm idling in its way, with no yield posture that clears it,
 #: before the skill fails ``unreachable`` (a drop puts its object back first).
 STUCK_TIME = 1.0
+#: An arm is not asked again for an object after it failed ``unreachable`` on it this many times (until
+#: something is dropped): one failure of a move the IK check passed need not repeat (a stall, the other
+#: arm in the way), and a mission of two objects lost the object at once.
+UNREACHABLE_TRIES = 2
 
 _STATUS = {
     sim_skills.Status.RUNNING: Status.RUNNING,
@@ -165,7 +170,7 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
     def _unreachable(self) -> Status:
         """Fail ``unreachable`` before the arm moves, as the skill itself would (arm choice hears of it)."""
         if self.chooser is not None:
-            self.chooser.failed.setdefault(self.obj, set()).add(self.side)
+            self.chooser.unreachable(self.obj, self.side)
         self.events.append(SkillEvent(self.name, self.obj, self.side, "failure", reasons.UNREACHABLE, self.robot.time))
         self.feedback_message = reasons.UNREACHABLE
         return Status.FAILURE
@@ -233,7 +238,7 @@ class ArmChooser:
 
     def __init__(self, robot: Robot):
         self.robot = robot
-        self.failed: dict[str, set[str]] = {}  # object -> arms that failed ``unreachable`` on it
+        self.failed: dict[str, dict[str, int]] = {}  # object -> arm -> how often it failed ``unreachable`` on it
 
     def ranking(self, obj: str, drops: bool) -> typing.Callable[[typing.Sequence[str]], ArmChoice]:
         """The ``rank`` of a thread that lifts ``obj`` (and drops it into the box when ``drops``)."""
@@ -241,25 +246,31 @@ class ArmChooser:
 
     def rank(self, obj: str, drops: bool, arms: typing.Sequence[str]) -> ArmChoice:
         robot = self.robot
-        candidates = [a for a in arms if a not in self.failed.get(obj, ())]
+        candidates = [a for a in arms if self.failed.get(obj, {}).get(a, 0) < UNREACHABLE_TRIES]
         if not candidates:
             return ArmChoice((), reasons.UNREACHABLE_BY_EITHER_ARM)
         obs = robot.look(obj)
         if not obs.visible or robot.on_top_of(obj) or grasping.envelope(obs.size, robot.mass_of(obj)):
             return ArmChoice(tuple(candidates))  # the lift itself says why it cannot start
         costs = []
+        tries = self.failed.get(obj, {})
         for side in candidates:
             able = pick_and_drop(robot, side, obs, drops)
             if able is not None:
-                costs.append((able.cost, side))
+                costs.append((tries.get(side, 0), able.cost, side))  # an arm that failed on it goes after one that has not
         if not costs:
             return ArmChoice((), reasons.UNREACHABLE_BY_EITHER_ARM)
-        return ArmChoice(tuple(side for _, side in sorted(costs)))
+        return ArmChoice(tuple(side for *_, side in sorted(costs)))
+
+    def unreachable(self, obj: str, side: str) -> None:
+        """Count a failure ``unreachable`` of arm ``side`` on ``obj``."""
+        tries = self.failed.setdefault(obj, {})
+        tries[side] = tries.get(side, 0) + 1
 
     def ended(self, obj: str, skill: sim_skills.Skill) -> None:
-        """Remember an arm that could not reach ``obj``; forget all of that once something was dropped."""
+        """Count an arm that could not reach ``obj``; forget all of that once something was dropped."""
         if skill.reason == reasons.UNREACHABLE and skill.hand is not None:
-            self.failed.setdefault(obj, set()).add(skill.hand)
+            self.unreachable(obj, skill.hand)
         elif isinstance(skill, Drop) and skill.status is sim_skills.Status.SUCCESS:
             self.failed.clear()
 

@@ -70,6 +70,27 @@ def test_objects_far_left_and_far_right_are_taken_by_the_arm_on_their_side():
     assert _lifts(result) == {"jam": "left", "tea": "right"}
 
 
+def test_an_arm_that_failed_unreachable_goes_after_the_other_and_is_left_out_after_two_failures():
+    from robot_sim import reasons
+    from tasks.cleanup.skills import UNREACHABLE_TRIES, ArmChooser
+
+    doc = {
+        "box": {"centre": [0.45, 0.0], "inner_size": [0.22, 0.2], "height": 0.1},
+        "objects": [{"name": "tea", "size": [0.07, 0.1, 0.06], "mass": 0.2, "pose": [0.5, -0.22, 0]}],
+    }
+    chooser = ArmChooser(Robot(cleanup_world(scene_from_dict(doc, "both arms"))))
+    first, second = chooser.rank("tea", True, ("right", "left")).arms  # both arms reach it
+    chooser.unreachable("tea", first)  # a stall need not repeat: asked again, after the other arm
+    assert chooser.rank("tea", True, ("right", "left")).arms == (second, first)
+    for _ in range(UNREACHABLE_TRIES - 1):
+        chooser.unreachable("tea", first)
+    assert chooser.rank("tea", True, ("right", "left")).arms == (second,)
+    for _ in range(UNREACHABLE_TRIES):
+        chooser.unreachable("tea", second)
+    choice = chooser.rank("tea", True, ("right", "left"))
+    assert choice.arms == () and choice.reason == reasons.UNREACHABLE_BY_EITHER_ARM
+
+
 def test_an_object_no_arm_can_clear_fails_once_per_try_with_one_clear_reason():
     doc = {
         "box": {"centre": [0.42, 0.45], "inner_size": [0.2, 0.2], "height": 0.1},
