@@ -10,7 +10,7 @@ import numpy as np
 from robot_sim import reach
 from robot_sim.arm import SIDES
 from robot_sim.control import ArmController
-from robot_sim.geometry import rects_overlap
+from robot_sim.geometry import Rect, rects_overlap
 from robot_sim.perception import HeadCamera, Observation
 from robot_sim.world import World
 
@@ -71,7 +71,7 @@ class Robot:
         self.dropped: list[str] = []
         self.placed: list[tuple[np.ndarray, np.ndarray, float]] = []
         self._homing: set[str] = set()
-        self._parked: dict[str, tuple[tuple, float]] = {}
+        self._parked: dict[str, tuple[Rect, float]] = {}
         self._robot_bodies = frozenset().union(*(a.bodies for a in world.arms.values()))
         self._shoulders = {s: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, s[0] + "_shoulder") for s in SIDES}
 
@@ -139,7 +139,7 @@ class Robot:
                 top = max(top, float(obs.position[2] + obs.size[2] / 2))
         return top
 
-    def parked_hand(self, side: str) -> tuple[tuple, float]:
+    def parked_hand(self, side: str) -> tuple[Rect, float]:
         """Where hand ``side`` is at its park posture: its outline on the table and its lowest point
         (:func:`robot_sim.reach.parked_hand`). What is put under a parked hand must stay lower, or the hand
         meets it on its way home."""

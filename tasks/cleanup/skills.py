@@ -27,6 +27,7 @@ fails at once with ``unreachable by either arm``.
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
 import typing
@@ -238,7 +239,7 @@ class ArmChooser:
 
     def __init__(self, robot: Robot):
         self.robot = robot
-        self.failed: dict[str, dict[str, int]] = {}  # object -> arm -> how often it failed ``unreachable`` on it
+        self.failed: collections.Counter[tuple[str, str]] = collections.Counter()  # (object, arm) -> failures ``unreachable``
 
     def ranking(self, obj: str, drops: bool) -> typing.Callable[[typing.Sequence[str]], ArmChoice]:
         """The ``rank`` of a thread that lifts ``obj`` (and drops it into the box when ``drops``)."""
@@ -246,26 +247,24 @@ class ArmChooser:
 
     def rank(self, obj: str, drops: bool, arms: typing.Sequence[str]) -> ArmChoice:
         robot = self.robot
-        candidates = [a for a in arms if self.failed.get(obj, {}).get(a, 0) < UNREACHABLE_TRIES]
+        candidates = [a for a in arms if self.failed[obj, a] < UNREACHABLE_TRIES]
         if not candidates:
             return ArmChoice((), reasons.UNREACHABLE_BY_EITHER_ARM)
         obs = robot.look(obj)
         if not obs.visible or robot.on_top_of(obj) or grasping.envelope(obs.size, robot.mass_of(obj)):
             return ArmChoice(tuple(candidates))  # the lift itself says why it cannot start
         costs = []
-        tries = self.failed.get(obj, {})
         for side in candidates:
             able = pick_and_drop(robot, side, obs, drops)
             if able is not None:
-                costs.append((tries.get(side, 0), able.cost, side))  # an arm that failed on it goes after one that has not
+                costs.append((self.failed[obj, side], able.cost, side))  # an arm that failed on it goes after one that has not
         if not costs:
             return ArmChoice((), reasons.UNREACHABLE_BY_EITHER_ARM)
         return ArmChoice(tuple(side for *_, side in sorted(costs)))
 
     def unreachable(self, obj: str, side: str) -> None:
         """Count a failure ``unreachable`` of arm ``side`` on ``obj``."""
-        tries = self.failed.setdefault(obj, {})
-        tries[side] = tries.get(side, 0) + 1
+        self.failed[obj, side] += 1
 
     def ended(self, obj: str, skill: sim_skills.Skill) -> None:
         """Count an arm that could not reach ``obj``; forget all of that once something was dropped."""
