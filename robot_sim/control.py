@@ -143,6 +143,12 @@ class ArmController:
         self._hold_pos, self._hold_rot = self.commanded_pose()
         self._move, self._queue, self._joint_move, self._joint_path = None, [], None, []
 
+    def target_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Where the current move ends (or the pose held): grip-site position and rotation."""
+        if self._move is not None:
+            return self._move.end_pos.copy(), self._move.at(self._move.start_time + self._move.duration)[1]
+        return self._hold_pos.copy(), self._hold_rot.copy()
+
     def move_done(self) -> bool:
         """Whether the last move's reference reached its end."""
         if self._joint_move is not None:

@@ -33,10 +33,15 @@ class Observation:
         visible_fraction: share of its image that is unoccluded (0..1).
         visible: whether that reaches the threshold.
         position: its centre, only when visible.
-        yaw: its rotation about z (rad), only when visible; 0 for a cylinder (it looks the same at every yaw).
-        size: its full extents (x, y, z), only when visible (a cylinder: diameter, diameter, height).
-        shape: ``box`` or ``cylinder``, only when visible.
-        rotation: its full orientation (3 x 3), only when visible (a pose estimator's 6-D pose).
+        yaw: its rotation about z (rad), only when visible; 0 for an upright cylinder (it looks the same at
+            every yaw).
+        size: its full extents (x, y, z) along its axes as it rests, only when visible (an upright cylinder:
+            diameter, diameter, height; a box on its side: the side it stands on is its height; an object that
+            leans: its upright bounding box).
+        shape: ``box`` or ``cylinder``, only when visible (a cylinder that lies or leans: ``box``).
+        rotation: the upright frame of ``position``, ``yaw`` and ``size`` (3 x 3), only when visible
+            (:func:`resting_frame`: the bounding box of an object lying on its side or leaning).
+        tilt: how far (rad) it leans from resting on a face, only when visible (0 upright or on its side).
     """
 
     name: str
@@ -47,6 +52,7 @@ class Observation:
     size: np.ndarray | None = None
     shape: str | None = None
     rotation: np.ndarray | None = None
+    tilt: float = 0.0
 
 
 def _face_samples(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -200,19 +206,55 @@ class HeadCamera:
         fraction = self._visible_fraction(data, geom)
         if fraction < self.min_visible_fraction:
             return Observation(name, fraction, False)
-        rot = data.geom_xmat[geom].reshape(3, 3)
         shape = _SHAPES[int(self.model.geom_type[geom])]
-        size = self.model.geom_size[geom]
+        rot, size, shape, tilt = resting_frame(data.geom_xmat[geom].reshape(3, 3), self.model.geom_size[geom], shape)
         return Observation(
             name,
             fraction,
             True,
             position=_frozen(data.geom_xpos[geom]),
             yaw=0.0 if shape == "cylinder" else math.atan2(rot[1, 0], rot[0, 0]),
-            size=_frozen(2 * (np.array([size[0], size[0], size[1]]) if shape == "cylinder" else size)),
+            size=_frozen(size),
             shape=shape,
             rotation=_frozen(rot),
+            tilt=tilt,
         )
+
+
+def resting_frame(rot: np.ndarray, half: np.ndarray, shape: str) -> tuple[np.ndarray, np.ndarray, str, float]:
+    """An object as a pose estimator that fits an upright bounding box reports it, from its geom's rotation
+    ``rot`` and half sizes ``half``: (rotation, full extents along its axes, shape, tilt).
+
+    The frame stands upright (its z axis vertical) and turns with the object: its x axis is the horizontal
+    direction of the object's first axis across the one nearest the vertical (a cylinder's: across its
+    axis when it stands, along it when it lies). The extents are those of the object's bounding box in
+    that frame: a box standing on any face is seen exactly as the box it now is (the side it stands on is
+    its height), and an object that leans is seen as the upright box round it. An upright cylinder stays a
+    cylinder; one that leans or lies is seen as that box (shape ``box``). The tilt (rad) is how far the
+    object's axis nearest the vertical leans from it: 0 for an object resting on a face.
+    """
+    if shape == "cylinder":
+        axis = rot[:, 2]
+        upright = abs(axis[2])
+        tilt = math.acos(min(1.0, upright)) if upright >= math.sqrt(0.5) else math.asin(min(1.0, upright))
+        if 1.0 - upright < 1e-4:  # within a degree of standing: as it stands
+            return rot, 2 * np.array([half[0], half[0], half[1]]), shape, tilt
+        along = axis if upright < math.sqrt(0.5) else rot[:, 0]
+    else:
+        k = int(np.argmax(np.abs(rot[2])))  # the axis nearest the vertical
+        tilt = math.acos(min(1.0, abs(rot[2, k])))
+        along = rot[:, (k + 1) % 3]
+        if np.hypot(along[0], along[1]) < 1e-6:
+            along = rot[:, (k + 2) % 3]
+    yaw = math.atan2(along[1], along[0])
+    c, s = math.cos(yaw), math.sin(yaw)
+    frame = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    local = frame.T @ rot  # the object's axes in the upright frame
+    if shape == "cylinder":  # along u: the axis' share of the half length, plus the radius across it
+        a = local[:, 2]
+        extents = np.abs(a) * half[1] + half[0] * np.sqrt(np.clip(1.0 - a**2, 0.0, 1.0))
+        return frame, 2 * extents, "box", tilt
+    return frame, 2 * (np.abs(local) @ half), shape, tilt
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:

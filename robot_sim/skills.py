@@ -22,6 +22,7 @@ import enum
 import numpy as np
 
 from robot_sim import grasp as grasping
+from robot_sim import ik
 from robot_sim.carry import carry_path, fixture_top_under
 from robot_sim.perception import Observation
 from robot_sim.reach import reach
@@ -58,8 +59,12 @@ CLOSE_MAX_TIME = 0.5
 LOOK_TIME = 0.5
 #: The whole skill fails with ``timeout`` after this many simulated seconds.
 LIFT_TIMEOUT = 10.0
-#: A move whose reference has ended but whose arm stays short of it this long (s) fails ``unreachable``.
+#: A move whose reference has ended but whose arm stays short of it this long (s) fails ``unreachable``,
+#: unless its IK is stuck (residual above :data:`STUCK_RESIDUAL`, m and rad), when it goes on in joint space
+#: (up to :data:`RESEEDS` times per skill: :meth:`Skill._reseed`).
 STALL_TIME = 0.6
+STUCK_RESIDUAL = 0.02
+RESEEDS = 2
 #: Speeds (m/s) of the carry and of the last, lowering move before a release.
 SPEED_CARRY, SPEED_LOWER = 0.35, 0.15
 
@@ -96,6 +101,7 @@ class Skill:
         self.started: float | None = None
         self._phase_start = 0.0
         self._stalled_since: float | None = None
+        self._reseeds = 0
         self._route: list[tuple[np.ndarray, float]] = []  # via-points still to go, with their speeds
         self._then = ""
 
@@ -165,9 +171,26 @@ class Skill:
             return True
         if self._stalled_since is None:
             self._stalled_since = self.robot.time
-        elif self.robot.time - self._stalled_since >= STALL_TIME:
+        elif self.robot.time - self._stalled_since >= STALL_TIME and not self._reseed():
             self._halt(UNREACHABLE)
         return False
+
+    def _reseed(self) -> bool:
+        """Go on in joint space when the differential IK is stuck in a local minimum short of the move's end
+        (its residual stays above :data:`STUCK_RESIDUAL`: no contact holds the arm back, the IK does): to the
+        posture that the IK finds from the ready posture, as the reachability check did (:func:`reach`
+        starts again from there too). At most :data:`RESEEDS` times per skill; False when it does not."""
+        arm = self.robot.arms[self.hand]
+        if self._reseeds >= RESEEDS or arm.residual < STUCK_RESIDUAL:
+            return False
+        pos, rot = arm.target_pose()
+        found = ik.solve(self.robot.model, arm.scratch, arm.arm, arm.arm.rest, pos, rot)
+        if not found.converged():
+            return False
+        self._reseeds += 1
+        self._stalled_since = None
+        arm.move_through_postures([found.q])
+        return True
 
     def _go(self, phase: str, path: list[np.ndarray], then: str, last_speed: float | None = None, last_z_tolerance: float = ARRIVED_Z) -> None:
         """Move through the via-points ``path`` (at orientation ``self.rot``), shown as ``phase``; on arrival
@@ -256,6 +279,31 @@ def plan_lift(robot: Robot, obs: Observation) -> grasping.GraspPlan:
     return min(options, key=lambda o: (o[0], o[1]))[2]
 
 
+def approach_path(robot: Robot, start: np.ndarray, plan: grasping.GraspPlan, obs: Observation) -> list[np.ndarray]:
+    """The via-points of a lift's approach from grip-site position ``start`` to ``plan``'s grasp of the
+    object seen as ``obs``: over what lies on the way (:func:`robot_sim.carry.carry_path`) to above the
+    object, then down onto it.
+
+    A hand that climbs on its way comes to the height it has over the object before any of it is over the
+    object (:func:`approach_radius` away): climbing across it, the open fingers would strike its top edge
+    and knock a tall object over."""
+    path = [np.asarray(start, float), *carry_path(robot, start, plan.pregrasp, grasping.PAD_TIP_BELOW_SITE, obs.name)]
+    over = next(i for i, p in enumerate(path) if np.allclose(p[:2], plan.pregrasp[:2]))  # the first point above it
+    before, above = path[over - 1], path[over]
+    if over > 0 and before[2] < above[2] - 1e-3:
+        away = before[:2] - above[:2]
+        distance, radius = float(np.linalg.norm(away)), approach_radius(obs)
+        point = above[:2] + away * min(1.0, radius / distance) if distance > 1e-9 else above[:2]
+        path.insert(over, np.array([point[0], point[1], above[2]]))
+    return path[1:] + [plan.grasp]
+
+
+def approach_radius(obs: Observation) -> float:
+    """How far (m) from the centre of the object seen as ``obs`` the open hand may reach over it: half its
+    diagonal and half the palm's length."""
+    return float(np.hypot(obs.size[0], obs.size[1]) / 2 + grasping.PALM_LENGTH / 2)
+
+
 def _raised(plan: grasping.GraspPlan, dz: float) -> grasping.GraspPlan:
     """``plan`` with the grasp, the approach above it and the lift ``dz`` higher."""
     up = np.array([0.0, 0.0, dz])
@@ -332,7 +380,7 @@ class Lift(Skill):
         for hand in hands:
             self.hand = hand
             start, _ = self.robot.arms[hand].commanded_pose()
-            path = carry_path(self.robot, start, self.pregrasp, grasping.PAD_TIP_BELOW_SITE, self.object) + [self.grasp_pos]
+            path = approach_path(self.robot, start, self.plan, obs)
             if self._reachable(*[(p, self.rot) for p in path], (self.lifted, self.rot)):
                 break
         else:

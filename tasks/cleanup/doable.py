@@ -10,8 +10,6 @@ import networkx as nx
 import numpy as np
 
 from robot_sim import skills as sim_skills
-from robot_sim.carry import carry_path
-from robot_sim import grasp as grasping
 from robot_sim.perception import Observation
 from robot_sim.reach import Reach, reach
 from robot_sim.robot import Grasp, Robot
@@ -84,7 +82,7 @@ def pick_and_drop(robot: Robot, side: str, obs: Observation, drops: bool = True,
     if sim_skills.fixture_in_the_way(robot, obs, plan):
         return None  # the palm or the pads would land on the box: no arm grasps it there
     start = arm.pose_of(q)[0]
-    path = carry_path(robot, start, plan.pregrasp, grasping.PAD_TIP_BELOW_SITE, obs.name) + [plan.grasp, plan.lifted]
+    path = sim_skills.approach_path(robot, start, plan, obs) + [plan.lifted]
     pick = reach(robot.model, arm.scratch, arm.arm, [(p, plan.rot) for p in path], q)
     if not pick.reachable:
         return None

@@ -120,7 +120,7 @@ class Workspaces:
             return None
         plan = sim_skills.plan_lift(robot, obs)
         start, _ = robot.arms[side].commanded_pose()
-        path = sim_skills.carry_path(robot, start, plan.pregrasp, grasping.PAD_TIP_BELOW_SITE, obj) + [plan.grasp, plan.lifted]
+        path = sim_skills.approach_path(robot, start, plan, obs) + [plan.lifted]
         postures = self.route(side, path, plan.rot)
         if postures is None:
             return None
