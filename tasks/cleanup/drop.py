@@ -20,7 +20,7 @@ import numpy as np
 
 from robot_sim import grasp as grasping
 from robot_sim.geometry import rects_overlap
-from robot_sim.place import PlaceTarget, Place, plan_place
+from robot_sim.place import RELEASE_OPENING, PlaceTarget, Place, plan_place
 from robot_sim.reach import under_parked_hand
 from robot_sim.reasons import MISSED_BOX
 from robot_sim.robot import Grasp, Robot
@@ -121,13 +121,16 @@ def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DRO
             continue
         palm = grasping.palm_rectangle(spot, yaw)
         beside = max((top for c, sz, r, top in tops if rects_overlap(palm, (c, sz, r))), default=-math.inf)
-        # the fingers go down into the box as far as the palm clears the rim and what lies beside the spot,
-        # and no further than the pile under it
+        pads = grasping.pad_rectangles(spot, yaw, grip.width + RELEASE_OPENING)
+        below_pads = max((top for c, sz, r, top in tops for pad in pads if rects_overlap(pad, (c, sz, r))), default=-math.inf)
+        # the fingers go down into the box as far as the palm and the pads (hanging lower, beside the
+        # object) clear the rim and what lies beside the spot, and no further than the pile under it
         release_z = max(floor + RELEASE_GAP + grip.depth, rim_release)
-        palm_z = beside + RIM_CLEARANCE - grasping.PALM_ABOVE_SITE
-        if palm_z > release_z + MAX_EXTRA_FALL:
+        clear_z = max(beside + RIM_CLEARANCE - grasping.PALM_ABOVE_SITE,
+                      below_pads + RIM_CLEARANCE + grasping.PAD_TIP_BELOW_SITE)
+        if clear_z > release_z + MAX_EXTRA_FALL:
             continue  # released that high above the pile it would fall too far and might tip over
-        release_z = max(release_z, palm_z)
+        release_z = max(release_z, clear_z)
         top = release_z - grip.depth + grip.height
         if any(under_parked_hand(hand, ((spot[0], spot[1]), tuple(2 * half), 0.0), top) for hand in parked):
             continue  # a parked hand would come down on it

@@ -1,0 +1,57 @@
+"""Drops beside what lies in the box, as simulated: the finger pads, which hang below the palm beside the
+held object, do not come down on an object dropped before (found on random scene 548567872: the pad landed
+on the coffee, the carry stalled, and the oats slipped out of the hand at the next place)."""
+
+import mujoco
+import numpy as np
+
+from robot_sim import grasp, skills
+from robot_sim.robot import Robot
+from robot_sim.scene import scene_from_dict
+from robot_sim.skills import Status
+from tasks.cleanup.arena import cleanup_world
+from tasks.cleanup.drop import Drop, drop_targets
+
+SCENE = {
+    "box": {"centre": [0.361, -0.383], "inner_size": [0.2259, 0.3614], "height": 0.149},
+    "objects": [
+        {"name": "coffee", "size": [0.0437, 0.0847, 0.1031], "mass": 0.323, "pose": [0.6191, -0.4453, -0.2]},
+        {"name": "oats", "size": [0.1147, 0.0514, 0.1014], "mass": 0.332, "pose": [0.2759, -0.0229, 101.5]},
+    ],
+}
+
+
+def _hand_touches(robot: Robot, side: str, name: str) -> bool:
+    m, d = robot.model, robot.data
+    hand, geom = set(robot.world.arms[side].bodies), mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, name)
+    return any(geom in (c.geom1, c.geom2) and ({int(m.geom_bodyid[c.geom1]), int(m.geom_bodyid[c.geom2])} & hand)
+               for c in d.contact[:d.ncon])
+
+
+def _lift(robot: Robot, name: str, side: str) -> None:
+    lift = skills.Lift(robot, name, hand=side)
+    assert skills.run(robot, lift) is Status.SUCCESS, lift.reason
+
+
+def test_the_pads_keep_clear_of_what_lies_beside_the_place_and_the_drop_succeeds():
+    robot = Robot(cleanup_world(scene_from_dict(SCENE, "beside")))
+    _lift(robot, "coffee", "right")
+    assert skills.run(robot, Drop(robot, "coffee")) is Status.SUCCESS
+    _lift(robot, "oats", "left")
+    grip = robot.held["left"]
+    rot = robot.arms["left"].commanded_pose()[1]
+    targets = drop_targets(robot, grip, float(np.arctan2(-rot[0, 1], rot[1, 1])), hand="left")
+    assert targets
+    (pc, ph, top), = robot.placed  # the coffee's footprint (with the gap round it) and its top
+    for t in targets:  # no place puts a pad's tip over the coffee lower than its top
+        for (x, y), _, _ in grasp.pad_rectangles(t.release, t.yaw, grip.width):
+            over = np.all(np.abs(np.array([x, y]) - pc) < ph + grasp.PAD_WIDTH / 2)
+            assert not over or t.release[2] - grasp.PAD_TIP_BELOW_SITE > top
+    drop = Drop(robot, "oats")
+    touched = False
+    while drop.step() is Status.RUNNING:
+        robot.tick()
+        touched = touched or _hand_touches(robot, "left", "coffee")
+    assert drop.status is Status.SUCCESS, drop.reason
+    assert not touched
+    assert robot.world.in_box("coffee") and robot.world.in_box("oats")
