@@ -164,12 +164,12 @@ class Workspaces:
         self._stuck[side] = False
         theirs = self._reserved(other, pending=not carry)
         apart = self._apart(side, list(postures), held, other, theirs)
-        if apart and not carry and pending and self._idle(other) and not self.arms[other].yielding:
-            # the drop that will follow meets the idle other arm where it waits: it moves aside now, or never
-            apart = self._apart(side, list(pending), None, other, [self._now(other), self.robot.arms[other].q.copy()])
-            postures_and_drop = [*postures, *pending]
-        else:
-            postures_and_drop = list(postures)
+        postures_and_drop = list(postures)
+        if not carry and pending and self._idle(other):
+            # the idle other arm stays where it waits (or is sent) through the drop that follows too: that
+            # drop keeps clear of it, and an arm sent aside goes where it clears both, now or never
+            postures_and_drop += pending
+            apart = apart and self._apart(side, list(pending), None, other, theirs)
         if apart:
             if carry:
                 spot = self.arms[side].spot

@@ -330,3 +330,17 @@ def test_a_grasp_whose_hand_would_land_on_the_box_rim_is_not_tried():
     assert not result.success
     assert {a.reason for a in result.attempts} == {"unreachable by either arm"}  # at once, one clear reason
     assert touched == []  # no arm touched the box, as simulated
+
+
+def test_a_lift_is_granted_only_when_its_drop_keeps_clear_of_the_idle_arm_too():
+    # random scene 959577520 (3 objects): the right arm reaches across for the candle, the left arm, idle, was
+    # sent aside clear of that lift but not of its drop; the lift was granted, and the drop then waited for
+    # the left arm with the candle in the hand, and gave up. Now the lift waits (and gives up) before the
+    # candle leaves the table: no drop of it starts that cannot go on.
+    rs = random_scene(959577520, objects=3)
+    result = run_mission(rs.scene, rs.demonstrations)
+    candle = [e for e in result.events if e.object == "candle"]
+    lifted = [e for e in candle if e.action == "lift candle" and e.status == "success"]
+    dropped = [e for e in candle if e.action == "drop candle"]
+    assert len(dropped) == len(lifted)
+    assert all(e.status == "success" for e in dropped), dropped
