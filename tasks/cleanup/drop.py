@@ -66,7 +66,8 @@ def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DRO
     none overlapping the footprints ``taken`` (promised to another drop: nothing lies there yet to put this
     one on, and that drop will need the room).
 
-    The gripper turns by the least angle that aligns the object with the box's walls. A place is a point
+    The gripper turns by the least angle that aligns the object with the box's walls, or, where that way
+    round no place is found, by the quarter turn beside it. A place is a point
     of a grid of :data:`SPOT_STEP` inside the walls (keeping :data:`SPOT_MARGIN` from the walls the open pads
     go down beside, :data:`SPOT_MARGIN_ALONG` from the others); lower is
     better (the box bottom while there is room, else the lowest of what was dropped before), then nearer
@@ -74,49 +75,39 @@ def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DRO
     from the corner the arm reaches best. No place puts the object under a parked hand
     (:func:`robot_sim.reach.under_parked_hand`): an arm going home would knock it.
     """
-    box, table = robot.world.scene.box, robot.world.scene.table
-    centre = np.asarray(box.centre)
-    half = np.array(grip.size[:2]) / 2
-    yaw = gripper_yaw
-    if grip.shape != "cylinder":
+    size = np.array(grip.size[:2])
+    if grip.shape == "cylinder":
+        turns = [(gripper_yaw, size / 2)]
+    else:
         options = []
         for k in range(4):  # object yaw k * 90 deg; the gripper is symmetric, so half turns are free
             g = k * math.pi / 2 - grip.yaw_offset
             turn = (g - gripper_yaw + math.pi / 2) % math.pi - math.pi / 2
             options.append((abs(turn), k % 2, gripper_yaw + turn))
-        _, odd, yaw = min(options)
-        half = half[::-1] if odd else half
-    # the open pads go down beside the object's sides across the closing direction, and not beside the others
-    along_y = abs(math.cos(yaw)) >= abs(math.sin(yaw))  # the fingers close along y (top_down: the yawed y axis)
-    margin = np.array([SPOT_MARGIN, SPOT_MARGIN])
-    beyond = max(0.0, grasping.PAD_WIDTH / 2 - half[0 if along_y else 1])  # the pads' edges beyond a narrow object
-    margin[0 if along_y else 1] = SPOT_MARGIN_ALONG + beyond
-    room = np.maximum(np.asarray(box.inner_size) / 2 - half - margin, 0.0)
-    corners = [centre + np.array([sx, sy]) * room for sx in (-1, 1) for sy in (-1, 1)]
+        options.sort()
+        # the least turn that aligns it with the walls; the quarter turn beside it where that finds no place
+        turns = [(yaw, size[::-1] / 2 if odd else size / 2) for _, odd, yaw in (options[0], next(o for o in options if o[1] != options[0][1]))]
     base = np.asarray(robot.world.scene.robot.base) if hand is None else robot.data.xpos[robot.world.body(hand[0] + "_shoulder")][:2]
-    corner = min(corners, key=lambda c: float(np.linalg.norm(c - base)))
-    axes = [np.linspace(-r, r, max(1, int(2 * r / SPOT_STEP) + 1)) for r in room]
-    floor0 = table.height + box.wall
-    ranked = []
-    for dx in axes[0]:
-        for dy in axes[1]:
-            c = centre + [dx, dy]
-            if any(np.all(np.abs(c - tc) < half + SPOT_GAP / 2 + th) for tc, th, _ in taken):
-                continue
-            under = [(top, np.prod(np.clip(np.minimum(pc + ph, c + half) - np.maximum(pc - ph, c - half), 0, None)))
-                     for pc, ph, top in robot.placed]
-            under = [(top, area) for top, area in under if area > 0]
-            floor = max((top for top, _ in under), default=floor0)
-            if under and sum(a for t, a in under if t > floor - PILE_LEVEL) < MIN_SUPPORT * np.prod(2 * half):
-                continue  # it would lie on an edge and tip over
-            ranked.append(((round(floor, 2), float(np.linalg.norm(c - corner))), c, floor))
-    ranked.sort(key=lambda r: r[0])
+    for order, (yaw, half) in enumerate(turns):
+        ranked = sorted((((round(floor, 2), distance), spot, floor, yaw, half)
+                         for spot, floor, distance in _spots(robot, half, yaw, base, taken, must_fit=order > 0)),
+                        key=lambda r: r[0])
+        targets = _targets(robot, grip, ranked, count)
+        if targets:
+            return targets
+    return []
+
+
+def _targets(robot: Robot, grip: Grasp, ranked: list, count: int) -> list[DropTarget]:
+    """Of the ``ranked`` spots (best first), up to ``count`` places at least :data:`SPOT_SPREAD` apart where
+    the hand clears what lies beside them and no parked hand comes down (see :func:`drop_targets`)."""
+    box, table = robot.world.scene.box, robot.world.scene.table
     # the palm, long across the grip, reaches over what lies in the box beside the spot: it must clear it
     tops = [((pc[0], pc[1]), (2 * ph[0], 2 * ph[1]), 0.0, top) for pc, ph, top in robot.placed]
     rim_release = table.height + box.height + RIM_CLEARANCE - grasping.PALM_ABOVE_SITE
     parked = [robot.parked_hand(side) for side in robot.arms]
     targets: list[DropTarget] = []
-    for _, spot, floor in ranked:
+    for _, spot, floor, yaw, half in ranked:
         if any(np.linalg.norm(spot - t.release[:2]) < SPOT_SPREAD for t in targets):
             continue
         palm = grasping.palm_rectangle(spot, yaw)
@@ -139,6 +130,42 @@ def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DRO
         if len(targets) == count:
             break
     return targets
+
+
+def _spots(robot: Robot, half: np.ndarray, yaw: float, base: np.ndarray, taken: typing.Sequence[Footprint], must_fit: bool):
+    """The grid spots in the box for an object of half extents ``half`` held at gripper ``yaw``, none on
+    ``taken``, each with the floor it lies on (the box bottom or what was dropped there) and its distance
+    to the box's corner nearest ``base`` (see :func:`drop_targets`). Where the margins leave no room, the
+    spots on the box's middle lines, unless it ``must_fit`` (then none)."""
+    box, table = robot.world.scene.box, robot.world.scene.table
+    centre = np.asarray(box.centre)
+    # the open pads go down beside the object's sides across the closing direction, and not beside the others
+    along_y = abs(math.cos(yaw)) >= abs(math.sin(yaw))  # the fingers close along y (top_down: the yawed y axis)
+    margin = np.array([SPOT_MARGIN, SPOT_MARGIN])
+    beyond = max(0.0, grasping.PAD_WIDTH / 2 - half[0 if along_y else 1])  # the pads' edges beyond a narrow object
+    margin[0 if along_y else 1] = SPOT_MARGIN_ALONG + beyond
+    room = np.asarray(box.inner_size) / 2 - half - margin
+    if must_fit and np.any(room < 0):
+        return []
+    room = np.maximum(room, 0.0)
+    corners = [centre + np.array([sx, sy]) * room for sx in (-1, 1) for sy in (-1, 1)]
+    corner = min(corners, key=lambda c: float(np.linalg.norm(c - base)))
+    axes = [np.linspace(-r, r, max(1, int(2 * r / SPOT_STEP) + 1)) for r in room]
+    floor0 = table.height + box.wall
+    spots = []
+    for dx in axes[0]:
+        for dy in axes[1]:
+            c = centre + [dx, dy]
+            if any(np.all(np.abs(c - tc) < half + SPOT_GAP / 2 + th) for tc, th, _ in taken):
+                continue
+            under = [(top, np.prod(np.clip(np.minimum(pc + ph, c + half) - np.maximum(pc - ph, c - half), 0, None)))
+                     for pc, ph, top in robot.placed]
+            under = [(top, area) for top, area in under if area > 0]
+            floor = max((top for top, _ in under), default=floor0)
+            if under and sum(a for t, a in under if t > floor - PILE_LEVEL) < MIN_SUPPORT * np.prod(2 * half):
+                continue  # it would lie on an edge and tip over
+            spots.append((c, floor, float(np.linalg.norm(c - corner))))
+    return spots
 
 
 def plan_drop(robot: Robot, hand: str, q0: np.ndarray, start: np.ndarray, grip: Grasp, gripper_yaw: float,

@@ -1,6 +1,7 @@
 """Drops beside what lies in the box, as simulated: the finger pads, which hang below the palm beside the
 held object, do not come down on an object dropped before (found on random scene 548567872: the pad landed
-on the coffee, the carry stalled, and the oats slipped out of the hand at the next place)."""
+on the coffee, the carry stalled, and the oats slipped out of the hand at the next place); an object that
+fits beside the others only turned a quarter goes in turned."""
 
 import mujoco
 import numpy as np
@@ -9,8 +10,10 @@ from robot_sim import grasp, skills
 from robot_sim.robot import Robot
 from robot_sim.scene import scene_from_dict
 from robot_sim.skills import Status
+from tasks.cleanup import random_scene
 from tasks.cleanup.arena import cleanup_world
 from tasks.cleanup.drop import Drop, drop_targets
+from tasks.cleanup.mission import run_mission
 
 SCENE = {
     "box": {"centre": [0.361, -0.383], "inner_size": [0.2259, 0.3614], "height": 0.149},
@@ -55,3 +58,13 @@ def test_the_pads_keep_clear_of_what_lies_beside_the_place_and_the_drop_succeeds
     assert drop.status is Status.SUCCESS, drop.reason
     assert not touched
     assert robot.world.in_box("coffee") and robot.world.in_box("oats")
+
+
+def test_an_object_that_fits_only_turned_a_quarter_goes_in_turned():
+    # random scene 1596931446 (3 objects): after two cylinders, the 20 x 13 cm milk carton had no place on
+    # the bottom of the 37 x 23 cm box the way the least turn of the wrist holds it, and no pile to lie on:
+    # 'unreachable by either arm'. Turned a quarter more, it fits beside them.
+    rs = random_scene(1596931446, objects=3)
+    result = run_mission(rs.scene, rs.demonstrations)
+    assert result.success, result.message
+    assert set(result.objects_in_box) == set(rs.scene.names)
