@@ -12,6 +12,8 @@ reason                     meaning
 ========================== ========================================================================
 ``not visible``            (wait) the head camera did not see the object while it looked for it
 ``blocked: X on top``      (wait) object X lies on the object to lift
+``blocked: X beside``      (wait) object X stands so high beside the object to lift that the palm, clear
+                           of it, leaves the finger pads too little of the object to grip
 ``blocked: the A arm in    (wait) the other arm (A) is where this arm would move, and is busy there
 the way``
 ``too heavy``              the object weighs more than the arm's payload (:data:`robot_sim.grasp.MAX_PAYLOAD`)
@@ -58,6 +60,11 @@ DETERMINISTIC = frozenset({TOO_HEAVY, TOO_WIDE, TOO_THIN, UNREACHABLE, UNREACHAB
 def blocked(other: str) -> str:
     """The failure reason of lifting an object with ``other`` lying on it."""
     return f"blocked: {other} on top"
+
+
+def beside(other: str) -> str:
+    """The failure reason of lifting an object that ``other``, standing beside it, keeps the hand off."""
+    return f"blocked: {other} beside"
 
 
 def arm_in_the_way(side: str) -> str:

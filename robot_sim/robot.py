@@ -130,14 +130,21 @@ class Robot:
     def top_under(self, rect, exclude: str = "") -> float:
         """The highest top (z) of what the camera sees whose footprint overlaps ``rect`` (``((x, y), (sx,
         sy), yaw)``), the table's height when nothing does."""
-        top = self.world.scene.table.height
+        return self.highest_under(rect, exclude)[0]
+
+    def highest_under(self, rect, exclude: str = "") -> tuple[float, str | None]:
+        """The highest top (z) of what the camera sees whose footprint overlaps ``rect``, and whose it is;
+        the table's height and None when nothing does."""
+        top, which = self.world.scene.table.height, None
         for name in self.world.scene.names:
             if name == exclude or self.holder(name) is not None:
                 continue
             obs = self.look(name)
             if obs.visible and rects_overlap(rect, ((obs.position[0], obs.position[1]), (obs.size[0], obs.size[1]), obs.yaw)):
-                top = max(top, float(obs.position[2] + obs.size[2] / 2))
-        return top
+                z = float(obs.position[2] + obs.size[2] / 2)
+                if z > top:
+                    top, which = z, name
+        return top, which
 
     def parked_hand(self, side: str) -> tuple[Rect, float]:
         """Where hand ``side`` is at its park posture: its outline on the table and its lowest point

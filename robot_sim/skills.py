@@ -36,6 +36,7 @@ from robot_sim.reasons import (  # noqa: F401  (the vocabulary, re-exported for 
     TIMEOUT,
     UNREACHABLE,
     UNREACHABLE_BY_EITHER_ARM,
+    beside,
     blocked,
 )
 from robot_sim.robot import Grasp, Robot
@@ -373,6 +374,10 @@ class Lift(Skill):
             self._fail(NO_FREE_HAND)
             return
         self.plan = plan_lift(self.robot, obs)
+        held_off = self._held_off(obs)
+        if held_off:
+            self._fail(held_off)
+            return
         self.rot, self.width = self.plan.rot, self.plan.width
         self.grasp_pos, self.pregrasp, self.lifted = self.plan.grasp, self.plan.pregrasp, self.plan.lifted
         self.grip = Grasp(self.object, self.plan.depth, self.plan.height, self.plan.grasp.copy(),
@@ -388,6 +393,22 @@ class Lift(Skill):
             return
         self.robot.arms[self.hand].set_opening(self.width + OPEN_MARGIN)
         self._go("approach", path, "grip", last_speed=SPEED_LOWER, last_z_tolerance=GRASP_Z_TOLERANCE)
+
+    def _held_off(self, obs: Observation) -> str:
+        """Why the planned grasp cannot grip the object seen as ``obs`` ('' when it can): the palm, raised
+        clear of what lies under it, leaves the pads less than :data:`MIN_GRIP` of the object (of a thin
+        object, less than half its height: its own grasp covers no more). A neighbour
+        that holds the hand up may be cleared away first (``blocked: X beside``, a wait); the fixture never
+        moves (``unreachable``)."""
+        top = float(obs.position[2] + obs.size[2] / 2)
+        if top - (self.plan.grasp[2] - grasping.PAD_TIP_BELOW_SITE) >= min(MIN_GRIP, float(obs.size[2]) / 2):
+            return ""
+        palm = grasping.palm_rectangle(self.plan.grasp, self.plan.yaw)
+        rects = [palm, *grasping.pad_rectangles(self.plan.grasp, self.plan.yaw, self.plan.width + OPEN_MARGIN)]
+        z, name = max((self.robot.highest_under(r, exclude=self.object) for r in rects), key=lambda t: t[0])
+        if name is not None and z > max(fixture_top_under(self.robot, r) for r in rects):
+            return beside(name)
+        return UNREACHABLE
 
     def _grip(self) -> None:
         self.robot.arms[self.hand].set_opening(0.0, speed=CLOSE_SPEED)

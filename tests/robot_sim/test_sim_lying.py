@@ -10,6 +10,7 @@ import pytest
 
 from robot_sim import skills
 from robot_sim.perception import resting_frame
+from robot_sim.reasons import is_wait
 from robot_sim.robot import Robot
 from robot_sim.scene import scene_from_dict
 from robot_sim.skills import Status
@@ -158,3 +159,22 @@ def test_a_move_whose_ik_sticks_in_a_local_minimum_goes_on_in_joint_space():
     lift = skills.Lift(robot, "item", hand="left")
     assert skills.run(robot, lift) is Status.SUCCESS, lift.reason
     assert robot.world.position("item")[2] > robot.world.scene.table.height + 0.05
+
+
+def test_a_neighbour_that_holds_the_palm_off_the_object_is_a_wait_and_the_lift_works_once_it_is_gone():
+    # random scene 993205941: beside the 3.7 cm jam stand the box wall one way and a stack (vinegar, zwieback
+    # on it, 13 cm) the other; the palm, 27 cm long across the grip, clear of either, held the pads above the
+    # jam's top: 'slipped' three times. It is a wait now, and once the zwieback is in the box, the lift works.
+    doc = {"box": {"centre": [0.509, 0.386], "inner_size": [0.5081, 0.3176], "height": 0.133},
+           "objects": [{"name": "jam", "size": [0.057, 0.0469, 0.037], "mass": 0.05, "pose": [0.5032, 0.114, -20.7]},
+                       {"name": "vinegar", "size": [0.0992, 0.0596, 0.0447], "mass": 0.2, "pose": [0.6131, 0.0155, -172.6]},
+                       {"name": "zwieback", "size": [0.049, 0.0441, 0.0875], "mass": 0.2, "on": "vinegar"}]}
+    robot = Robot(cleanup_world(scene_from_dict(doc, "held off")))
+    lift = skills.Lift(robot, "jam")
+    assert lift.step() is Status.FAILURE and lift.reason == "blocked: zwieback beside"
+    assert is_wait(lift.reason)
+    away = skills.Lift(robot, "zwieback")
+    assert skills.run(robot, away) is Status.SUCCESS, away.reason
+    assert skills.run(robot, Drop(robot, "zwieback")) is Status.SUCCESS
+    lift = skills.Lift(robot, "jam")
+    assert skills.run(robot, lift) is Status.SUCCESS, lift.reason
