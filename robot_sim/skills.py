@@ -316,13 +316,23 @@ def _raised(plan: grasping.GraspPlan, dz: float) -> grasping.GraspPlan:
 MIN_GRIP = 0.01
 
 
+def gripped_height(obs: Observation, grasp_z: float) -> float:
+    """How much (m) of the object seen as ``obs`` the pads' height covers with the grip site at ``grasp_z``."""
+    return float(obs.position[2] + obs.size[2] / 2) - (grasp_z - grasping.PAD_TIP_BELOW_SITE)
+
+
+def hand_rectangles(plan: grasping.GraspPlan) -> tuple[tuple, list[tuple]]:
+    """The footprints of the palm and of the two open pads of grasp ``plan``."""
+    return (grasping.palm_rectangle(plan.grasp, plan.yaw),
+            grasping.pad_rectangles(plan.grasp, plan.yaw, plan.width + OPEN_MARGIN))
+
+
 def fixture_in_the_way(robot: Robot, obs: Observation, plan: grasping.GraspPlan) -> bool:
     """Whether the fixture (a container's walls) leaves the hand of grasp ``plan`` of the object seen as
     ``obs`` no way to grip it: with the palm's underside clear of the fixture's top where the palm lies over
     it, and the open pads' tips clear of it where they do, the pads would cover less than :data:`MIN_GRIP`
     of the object. Unlike a neighbour, the fixture never moves away: such a grasp is not possible at all."""
-    palm = grasping.palm_rectangle(plan.grasp, plan.yaw)
-    pads = grasping.pad_rectangles(plan.grasp, plan.yaw, plan.width + OPEN_MARGIN)
+    palm, pads = hand_rectangles(plan)
     table = robot.world.scene.table.height
     z = -np.inf
     palm_top = fixture_top_under(robot, palm)
@@ -331,8 +341,7 @@ def fixture_in_the_way(robot: Robot, obs: Observation, plan: grasping.GraspPlan)
     pads_top = max(fixture_top_under(robot, r) for r in pads)
     if pads_top > table:
         z = max(z, pads_top + grasping.PAD_TIP_BELOW_SITE + grasping.TIP_CLEARANCE)
-    top = float(obs.position[2] + obs.size[2] / 2)
-    return top - (z - grasping.PAD_TIP_BELOW_SITE) < MIN_GRIP
+    return gripped_height(obs, z) < MIN_GRIP
 
 
 class Lift(Skill):
@@ -400,11 +409,10 @@ class Lift(Skill):
         object, less than half its height: its own grasp covers no more). A neighbour
         that holds the hand up may be cleared away first (``blocked: X beside``, a wait); the fixture never
         moves (``unreachable``)."""
-        top = float(obs.position[2] + obs.size[2] / 2)
-        if top - (self.plan.grasp[2] - grasping.PAD_TIP_BELOW_SITE) >= min(MIN_GRIP, float(obs.size[2]) / 2):
+        if gripped_height(obs, self.plan.grasp[2]) >= min(MIN_GRIP, float(obs.size[2]) / 2):
             return ""
-        palm = grasping.palm_rectangle(self.plan.grasp, self.plan.yaw)
-        rects = [palm, *grasping.pad_rectangles(self.plan.grasp, self.plan.yaw, self.plan.width + OPEN_MARGIN)]
+        palm, pads = hand_rectangles(self.plan)
+        rects = [palm, *pads]
         z, name = max((self.robot.highest_under(r, exclude=self.object) for r in rects), key=lambda t: t[0])
         if name is not None and z > max(fixture_top_under(self.robot, r) for r in rects):
             return beside(name)
