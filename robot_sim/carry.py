@@ -68,3 +68,34 @@ def carry_path(robot: Robot, start: np.ndarray, end: np.ndarray, depth: float, e
     if z > end[2] + 1e-3:
         path.append(end.copy())
     return path
+
+
+def rise_clear(robot: Robot, start: np.ndarray, depth: float) -> float:
+    """The grip-site height at which what hangs ``depth`` below it clears, by
+    :data:`robot_sim.grasp.LIFT_CLEARANCE`, what the camera sees within :data:`CARRY_CORRIDOR` of ``start``
+    (and the fixture, when that near it)."""
+    around = ((float(start[0]), float(start[1])), (2 * CARRY_CORRIDOR, 2 * CARRY_CORRIDOR), 0.0)
+    top = max(robot.obstacle_top(start, radius=CARRY_CORRIDOR), fixture_top_under(robot, around))
+    return top + grasping.LIFT_CLEARANCE + depth
+
+
+#: A via-point of a move: grip-site position and the hand's rotation there.
+Pose = tuple[np.ndarray, np.ndarray]
+
+
+def turn_above_rise(robot: Robot, start: np.ndarray, start_rot: np.ndarray, path: list[np.ndarray], rot: np.ndarray,
+                    depth: float) -> list[Pose]:
+    """The via-points ``path`` from ``start`` with the hand's rotation at each: ``rot``, except on a first
+    via-point straight above ``start`` (the rise of :func:`carry_path`) while what hangs ``depth`` below the
+    hand is lower than what stands around it (:func:`rise_clear`): there the hand keeps ``start_rot``, as
+    turning low, the long palm would sweep what stands beside it."""
+    rises = len(path) > 1 and np.linalg.norm(np.asarray(path[0])[:2] - np.asarray(start)[:2]) < 1e-6 \
+        and rise_clear(robot, start, depth) > start[2] + 1e-3
+    return [(np.asarray(p, float), start_rot if i == 0 and rises else rot) for i, p in enumerate(path)]
+
+
+def clear_way(robot: Robot, start: np.ndarray, start_rot: np.ndarray, end: np.ndarray, rot: np.ndarray, depth: float,
+              exclude: str) -> list[Pose]:
+    """The via-points of :func:`carry_path` from ``start`` (the hand at ``start_rot``) to ``end`` (at ``rot``),
+    turning above the rise (:func:`turn_above_rise`)."""
+    return turn_above_rise(robot, start, start_rot, carry_path(robot, start, end, depth, exclude), rot, depth)

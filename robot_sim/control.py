@@ -122,11 +122,11 @@ class ArmController:
             self._joint_move, self._joint_path = None, []
             self._hold_pos, self._hold_rot = self.commanded_pose()
 
-    def move_along(self, path: list[np.ndarray], rot: np.ndarray, speed: float = SPEED) -> None:
-        """Straight moves through the via-points ``path`` in turn, each starting as the last one's reference
-        ends (for moves no skill follows, such as the way to the park posture after a drop)."""
-        self.move_to(path[0], rot, speed)
-        self._queue = [(np.asarray(p, float), rot, speed) for p in path[1:]]
+    def move_along(self, poses: typing.Sequence[tuple[np.ndarray, np.ndarray]], speed: float = SPEED) -> None:
+        """Straight moves through the via-points ``poses`` (position, rotation) in turn, each starting as the
+        last one's reference ends (for moves no skill follows, such as the way to the park posture after a drop)."""
+        self.move_to(*poses[0], speed)
+        self._queue = [(np.asarray(p, float), r, speed) for p, r in poses[1:]]
 
     def _start(self, pos: np.ndarray, rot: np.ndarray, speed: float) -> float:
         t = self.data.time

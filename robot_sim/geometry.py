@@ -25,3 +25,12 @@ def rects_overlap(a: Rect, b: Rect, tolerance: float = OVERLAP_TOLERANCE) -> boo
         if abs(d[0] * ax[0] + d[1] * ax[1]) + tolerance >= radius(sa, ya, ax) + radius(sb, yb, ax):
             return False
     return True
+
+
+def rect_distance(point, rect: Rect) -> float:
+    """The distance (m) from ``point`` (x, y) to the rotated rectangle ``rect``, 0 inside it."""
+    (cx, cy), (sx, sy), yaw = rect
+    dx, dy = point[0] - cx, point[1] - cy
+    c, s = math.cos(yaw), math.sin(yaw)
+    u, v = abs(c * dx + s * dy) - sx / 2, abs(-s * dx + c * dy) - sy / 2
+    return math.hypot(max(u, 0.0), max(v, 0.0))

@@ -18,7 +18,7 @@ import numpy as np
 
 from robot_sim import grasp as grasping
 from robot_sim.arm import MAX_OPENING
-from robot_sim.carry import carry_path
+from robot_sim.carry import clear_way
 from robot_sim.control import top_down
 from robot_sim.reach import reach
 from robot_sim.reasons import CANCELLED, NOT_HELD, SLIPPED, UNREACHABLE
@@ -55,13 +55,14 @@ def plan_place(robot: Robot, hand: str, q0: np.ndarray, start: np.ndarray, grip:
                targets: typing.Iterable[PlaceTarget], tried: typing.Sequence[np.ndarray] = (), spread: float = SPREAD):
     """The first of ``targets`` that the arm reaches from posture ``q0`` (grip site at ``start``) carrying
     ``grip``, not within ``spread`` of a release position ``tried`` before, with its via-points
-    (:func:`robot_sim.carry.carry_path`) and the reach; None when it reaches none."""
+    (:func:`robot_sim.carry.clear_way`: position and rotation each) and the reach; None when it reaches none."""
     arm = robot.arms[hand]
+    start_rot = arm.pose_of(q0)[1]
     for target in targets:
         if any(np.linalg.norm(target.release[:2] - t[:2]) < spread for t in tried):
             continue
-        path = carry_path(robot, start, target.release, grip.depth, grip.object)
-        answer = reach(robot.model, arm.scratch, arm.arm, [(p, top_down(target.yaw)) for p in path], q0)
+        path = clear_way(robot, start, start_rot, target.release, top_down(target.yaw), grip.depth, grip.object)
+        answer = reach(robot.model, arm.scratch, arm.arm, path, q0)
         if answer.reachable:
             return target, path, answer
     return None
@@ -81,7 +82,8 @@ class Place(Skill):
     the skill fails with the object still held (``unreachable``, ``timeout``), it first puts the object back
     where it was lifted from and opens the hand, then fails with that first cause: the arm is free.
 
-    Once started it knows ``target`` (the place it aims at), ``path`` (via-points), ``release`` and ``yaw``.
+    Once started it knows ``target`` (the place it aims at), ``path`` (via-points: position and rotation),
+    ``release`` and ``yaw``.
     """
 
     timeout = PLACE_TIMEOUT
@@ -161,7 +163,7 @@ class Place(Skill):
         arm = self.robot.arms[self.hand]
         park, rot = arm.pose_of(arm.arm.park)
         pos, _ = arm.commanded_pose()
-        self.robot.send_home(self.hand, carry_path(self.robot, pos, park, grasping.PAD_TIP_BELOW_SITE, ""), rot)
+        self.robot.send_home(self.hand, clear_way(self.robot, pos, self.rot, park, rot, grasping.PAD_TIP_BELOW_SITE, ""))
         if self.cause:
             self._fail(self.cause)
             return
@@ -204,12 +206,12 @@ class Place(Skill):
         arm.stop()
         pos, _ = arm.commanded_pose()
         back = self.grip.origin + [0, 0, PUT_DOWN_CLEARANCE]
-        path = carry_path(self.robot, pos, back, self.grip.depth, self.object)
-        if not self._reachable(*[(p, self.rot) for p in path]):
+        path = clear_way(self.robot, pos, self.rot, back, self.rot, self.grip.depth, self.object)
+        if not self._reachable(*path):
             # cannot put it back: straight down onto the table where it is, or released where it is
             table = self.robot.world.scene.table.height
             down = np.array([pos[0], pos[1], table + self.grip.depth + PUT_DOWN_CLEARANCE])
-            path = [down] if self._reachable((down, self.rot)) else [pos]
+            path = [(down, self.rot)] if self._reachable((down, self.rot)) else [(pos, self.rot)]
         self._go("put back", path, "lower", last_speed=SPEED_LOWER)
 
     def abandon(self, reason: str) -> None:

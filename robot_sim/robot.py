@@ -10,7 +10,7 @@ import numpy as np
 from robot_sim import reach
 from robot_sim.arm import SIDES
 from robot_sim.control import ArmController
-from robot_sim.geometry import Rect, rects_overlap
+from robot_sim.geometry import Rect, rect_distance, rects_overlap
 from robot_sim.perception import HeadCamera, Observation
 from robot_sim.world import World
 
@@ -18,8 +18,13 @@ from robot_sim.world import World
 CONTROL_RATE = 50.0
 #: A contact normal within 45 degrees of vertical means one body lies on the other.
 ON_TOP_COS = 0.7
-#: Objects whose centre lies within this horizontal distance (m) count as obstacles of a lift.
+#: Objects whose footprint lies within this horizontal distance (m) count as obstacles of a lift.
 NEIGHBOURHOOD = 0.25
+
+
+def _footprint(obs: Observation) -> Rect:
+    """The footprint on the table of what the camera sees (``obs`` visible)."""
+    return (float(obs.position[0]), float(obs.position[1])), (float(obs.size[0]), float(obs.size[1])), float(obs.yaw)
 
 
 @dataclass(frozen=True)
@@ -90,9 +95,10 @@ class Robot:
             arm.update()
         self.world.step(self.steps_per_tick)
 
-    def send_home(self, hand: str, path: list[np.ndarray], rot: np.ndarray) -> None:
-        """Move ``hand`` through the via-points ``path`` (ending at its park posture), out of the other arm's way."""
-        self.arms[hand].move_along(path, rot)
+    def send_home(self, hand: str, poses: list[tuple[np.ndarray, np.ndarray]]) -> None:
+        """Move ``hand`` through the via-points ``poses`` (position, rotation; ending at its park posture), out
+        of the other arm's way."""
+        self.arms[hand].move_along(poses)
         self._homing.add(hand)
 
     def going_home(self, hand: str) -> bool:
@@ -117,13 +123,14 @@ class Robot:
 
     def obstacle_top(self, position: np.ndarray, exclude: str = "", radius: float = NEIGHBOURHOOD) -> float:
         """The highest top (z) of what the camera sees within ``radius`` of ``position`` (not ``exclude``),
-        the table's height when nothing is there."""
+        the table's height when nothing is there. Distances are to the footprint, not the centre: a long
+        object's end may be near though its centre is not."""
         top = self.world.scene.table.height
         for name in self.world.scene.names:
             if name == exclude or self.holder(name) is not None:
                 continue
             obs = self.look(name)
-            if obs.visible and np.linalg.norm(obs.position[:2] - position[:2]) < radius:
+            if obs.visible and rect_distance(position, _footprint(obs)) < radius:
                 top = max(top, float(obs.position[2] + obs.size[2] / 2))
         return top
 
@@ -140,7 +147,7 @@ class Robot:
             if name == exclude or self.holder(name) is not None:
                 continue
             obs = self.look(name)
-            if obs.visible and rects_overlap(rect, ((obs.position[0], obs.position[1]), (obs.size[0], obs.size[1]), obs.yaw)):
+            if obs.visible and rects_overlap(rect, _footprint(obs)):
                 z = float(obs.position[2] + obs.size[2] / 2)
                 if z > top:
                     top, which = z, name

@@ -23,7 +23,7 @@ import numpy as np
 
 from robot_sim import grasp as grasping
 from robot_sim import ik
-from robot_sim.carry import carry_path, fixture_top_under
+from robot_sim.carry import Pose, carry_path, fixture_top_under, turn_above_rise
 from robot_sim.perception import Observation
 from robot_sim.reach import reach
 from robot_sim.reasons import (  # noqa: F401  (the vocabulary, re-exported for skill users)
@@ -103,7 +103,7 @@ class Skill:
         self._phase_start = 0.0
         self._stalled_since: float | None = None
         self._reseeds = 0
-        self._route: list[tuple[np.ndarray, float]] = []  # via-points still to go, with their speeds
+        self._route: list[tuple[np.ndarray, np.ndarray, float, tuple[float, float]]] = []  # via-points still to go
         self._then = ""
 
     def step(self) -> Status:
@@ -193,8 +193,8 @@ class Skill:
         arm.move_through_postures([found.q])
         return True
 
-    def _go(self, phase: str, path: list[np.ndarray], then: str, last_speed: float | None = None, last_z_tolerance: float = ARRIVED_Z) -> None:
-        """Move through the via-points ``path`` (at orientation ``self.rot``), shown as ``phase``; on arrival
+    def _go(self, phase: str, path: list[Pose], then: str, last_speed: float | None = None, last_z_tolerance: float = ARRIVED_Z) -> None:
+        """Move through the via-points ``path`` (position and rotation each), shown as ``phase``; on arrival
         at the last one, enter phase ``then``. ``last_speed`` slows the last move (a descent) and
         ``last_z_tolerance`` says how close in height it has to end (a grasp of a thin object: closer).
 
@@ -202,24 +202,24 @@ class Skill:
         keep the hand above what lies below."""
         n = len(path)
         self._route = [
-            (np.asarray(p, float), SPEED_CARRY if i < n - 1 or last_speed is None else last_speed,
+            (np.asarray(p, float), r, SPEED_CARRY if i < n - 1 or last_speed is None else last_speed,
              (VIA_TOLERANCE, VIA_TOLERANCE) if i < n - 1 else (ARRIVED, last_z_tolerance))
-            for i, p in enumerate(path)
+            for i, (p, r) in enumerate(path)
         ]
         self._then = then
         self._enter(phase)
-        pos, speed, _ = self._route[0]
-        self.robot.arms[self.hand].move_to(pos, self.rot, speed=speed)
+        pos, rot, speed, _ = self._route[0]
+        self.robot.arms[self.hand].move_to(pos, rot, speed=speed)
 
     def _follow(self) -> None:
         if not self._moving_ok():
             self._route = []
             return
-        if self._arrived(*self._route[0][2]):
+        if self._arrived(*self._route[0][3]):
             self._route.pop(0)
             if self._route:
-                pos, speed, _ = self._route[0]
-                self.robot.arms[self.hand].move_to(pos, self.rot, speed=speed)
+                pos, rot, speed, _ = self._route[0]
+                self.robot.arms[self.hand].move_to(pos, rot, speed=speed)
             else:
                 self._enter(self._then)
         if self.status is not Status.RUNNING:
@@ -280,10 +280,10 @@ def plan_lift(robot: Robot, obs: Observation) -> grasping.GraspPlan:
     return min(options, key=lambda o: (o[0], o[1]))[2]
 
 
-def approach_path(robot: Robot, start: np.ndarray, plan: grasping.GraspPlan, obs: Observation) -> list[np.ndarray]:
-    """The via-points of a lift's approach from grip-site position ``start`` to ``plan``'s grasp of the
-    object seen as ``obs``: over what lies on the way (:func:`robot_sim.carry.carry_path`) to above the
-    object, then down onto it.
+def approach_path(robot: Robot, start: np.ndarray, start_rot: np.ndarray, plan: grasping.GraspPlan, obs: Observation) -> list[Pose]:
+    """The via-points of a lift's approach from grip-site position ``start`` (the hand at ``start_rot``) to
+    ``plan``'s grasp of the object seen as ``obs``: over what lies on the way
+    (:func:`robot_sim.carry.carry_path`, turning above the rise) to above the object, then down onto it.
 
     A hand that climbs on its way comes to the height it has over the object before any of it is over the
     object (:func:`approach_radius` away): climbing across it, the open fingers would strike its top edge
@@ -296,7 +296,7 @@ def approach_path(robot: Robot, start: np.ndarray, plan: grasping.GraspPlan, obs
         distance, radius = float(np.linalg.norm(away)), approach_radius(obs)
         point = above[:2] + away * min(1.0, radius / distance) if distance > 1e-9 else above[:2]
         path.insert(over, np.array([point[0], point[1], above[2]]))
-    return path[1:] + [plan.grasp]
+    return turn_above_rise(robot, start, start_rot, path[1:] + [plan.grasp], plan.rot, grasping.PAD_TIP_BELOW_SITE)
 
 
 def approach_radius(obs: Observation) -> float:
@@ -393,9 +393,8 @@ class Lift(Skill):
                           tuple(float(v) for v in obs.size), obs.shape, float(obs.yaw - self.plan.yaw), self.plan.width)
         for hand in hands:
             self.hand = hand
-            start, _ = self.robot.arms[hand].commanded_pose()
-            path = approach_path(self.robot, start, self.plan, obs)
-            if self._reachable(*[(p, self.rot) for p in path], (self.lifted, self.rot)):
+            path = approach_path(self.robot, *self.robot.arms[hand].commanded_pose(), self.plan, obs)
+            if self._reachable(*path, (self.lifted, self.rot)):
                 break
         else:
             self._fail(UNREACHABLE)

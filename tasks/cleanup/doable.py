@@ -81,9 +81,8 @@ def pick_and_drop(robot: Robot, side: str, obs: Observation, drops: bool = True,
     plan = sim_skills.plan_lift(robot, obs)
     if sim_skills.fixture_in_the_way(robot, obs, plan):
         return None  # the palm or the pads would land on the box: no arm grasps it there
-    start = arm.pose_of(q)[0]
-    path = sim_skills.approach_path(robot, start, plan, obs) + [plan.lifted]
-    pick = reach(robot.model, arm.scratch, arm.arm, [(p, plan.rot) for p in path], q)
+    path = sim_skills.approach_path(robot, *arm.pose_of(q), plan, obs) + [(plan.lifted, plan.rot)]
+    pick = reach(robot.model, arm.scratch, arm.arm, path, q)
     if not pick.reachable:
         return None
     if not drops:

@@ -190,8 +190,8 @@ class Drop(Place):
     :class:`robot_sim.place.Place`'s. It fails ``missed the box`` when the released object does not rest
     in the box.
 
-    Once started it knows ``footprint`` (where in the box it puts the object), ``path`` (via-points) and
-    ``release``.
+    Once started it knows ``footprint`` (where in the box it puts the object), ``path`` (via-points:
+    position and rotation) and ``release``.
     """
 
     timeout = DROP_TIMEOUT

@@ -36,6 +36,7 @@ import numpy as np
 from robot_sim import grasp as grasping
 from robot_sim import skills as sim_skills
 from robot_sim.arm import SIDES
+from robot_sim.carry import rise_clear, turn_above_rise
 from robot_sim.control import top_down
 from robot_sim.robot import Grasp, Robot
 from tasks.cleanup.drop import Footprint, plan_drop
@@ -90,14 +91,15 @@ class Workspaces:
 
     # -- postures --------------------------------------------------------------------------------
 
-    def route(self, side: str, points: typing.Sequence[np.ndarray], rot: np.ndarray, q0: np.ndarray | None = None) -> list[np.ndarray] | None:
-        """The postures of ``side`` along straight moves of its grip site through ``points`` (sampled every
-        :data:`STEP`), from ``q0`` (default: its commanded posture); None when the IK does not reach one."""
+    def route(self, side: str, poses: typing.Sequence[tuple[np.ndarray, np.ndarray]], q0: np.ndarray | None = None) -> list[np.ndarray] | None:
+        """The postures of ``side`` along straight moves of its grip site through ``poses`` (position,
+        rotation; sampled every :data:`STEP`), from ``q0`` (default: its commanded posture); None when the IK
+        does not reach one."""
         arm = self.robot.arms[side]
         q = arm.q.copy() if q0 is None else q0
         pos = arm.pose_of(q)[0]
         out = [q]
-        for end in points:
+        for end, rot in poses:
             n = max(1, math.ceil(float(np.linalg.norm(end - pos)) / STEP))
             for k in range(1, n + 1):
                 answer = sim_skills.reach(self.robot.model, arm.scratch, arm.arm, [(pos + (end - pos) * k / n, rot)], q)
@@ -119,9 +121,8 @@ class Workspaces:
         if not obs.visible or robot.on_top_of(obj) or grasping.envelope(obs.size, robot.mass_of(obj)):
             return None
         plan = sim_skills.plan_lift(robot, obs)
-        start, _ = robot.arms[side].commanded_pose()
-        path = sim_skills.approach_path(robot, start, plan, obs) + [plan.lifted]
-        postures = self.route(side, path, plan.rot)
+        path = sim_skills.approach_path(robot, *robot.arms[side].commanded_pose(), plan, obs) + [(plan.lifted, plan.rot)]
+        postures = self.route(side, path)
         if postures is None:
             return None
         grip = Grasp(obj, plan.depth, plan.height, plan.grasp, tuple(obs.size), obs.shape, float(obs.yaw - plan.yaw), plan.width)
@@ -138,7 +139,7 @@ class Workspaces:
         target, path, _ = planned
         rot = top_down(target.yaw)
         up = target.release + [0, 0, sim_skills.APPROACH_HEIGHT]
-        carry = self.route(side, [*path, up], rot, q0)
+        carry = self.route(side, [*path, (up, rot)], q0)
         if carry is None:
             return None
         park = self.robot.arms[side].arm.park
@@ -219,13 +220,19 @@ class Workspaces:
 
     def _yield(self, side: str, to: str, claim: list[np.ndarray]) -> bool:
         """Send idle ``side`` to the first yield posture clear of ``to``'s ``claim`` (on a way clear of ``to``,
-        which waits where it is meanwhile); False when none is."""
+        which waits where it is meanwhile); False when none is.
+
+        The way is straight, first up clear of what stands around the hand where one is (an arm idling low
+        beside a tall object after a drop turns only above it), else straight from where it is."""
         arm = self.robot.arms[side]
         shoulder = self.robot.data.xpos[self.robot.world.body(side[0] + "_shoulder")]
         mirror = np.array([1.0, 1.0 if side == "right" else -1.0, 1.0])
-        for offset, yaw in itertools.product(YIELD_OFFSETS, (0.0, math.pi / 2)):
+        pos, rot = arm.commanded_pose()
+        up = rise_clear(self.robot, pos, grasping.PAD_TIP_BELOW_SITE)
+        rises = [[np.array([pos[0], pos[1], up])], []] if up > pos[2] + 1e-3 else [[]]
+        for offset, yaw, rise in itertools.product(YIELD_OFFSETS, (0.0, math.pi / 2), rises):
             target = shoulder + mirror * offset
-            route = self.route(side, [target], top_down(yaw))
+            route = self.route(side, turn_above_rise(self.robot, pos, rot, [*rise, target], top_down(yaw), grasping.PAD_TIP_BELOW_SITE))
             if route is None or not self._apart(side, route[-1:], None, to, claim) \
                     or not self._apart(side, route, None, to, [self._now(to), self.robot.arms[to].q]):
                 continue

@@ -151,7 +151,7 @@ def test_a_move_whose_ik_sticks_in_a_local_minimum_goes_on_in_joint_space():
     stuck = Robot(cleanup_world(scene_from_dict(doc, "local minimum")))
     obs, arm = stuck.look("item"), stuck.arms["left"]
     plan = skills.plan_lift(stuck, obs)
-    arm.move_to(skills.approach_path(stuck, arm.commanded_pose()[0], plan, obs)[0], plan.rot)  # tracked plainly
+    arm.move_to(*skills.approach_path(stuck, *arm.commanded_pose(), plan, obs)[0])  # tracked plainly
     for _ in range(200):
         stuck.tick()
     assert arm.residual > skills.STUCK_RESIDUAL and arm.tracking_error() > 0.05

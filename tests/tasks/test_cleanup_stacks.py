@@ -105,7 +105,7 @@ class _Reach(skills.Skill):
         self.target, self.rot = target, top_down(0.0)
 
     def _start(self) -> None:
-        self._go("reach", [self.target], "there")
+        self._go("reach", [(self.target, self.rot)], "there")
 
     def _there(self) -> None:
         self._succeed()

@@ -5,11 +5,10 @@ import json
 
 import mujoco
 import numpy as np
-import pytest
 
 from robot_sim import skills
 from robot_sim.robot import Robot
-from robot_sim.scene import scene_from_dict
+from robot_sim.scene import load_scene, scene_from_dict
 from robot_sim.skills import Status
 from tasks.cleanup import DEMONSTRATIONS, SCENE, random_scene
 from tasks.cleanup.arena import cleanup_world
@@ -218,16 +217,28 @@ def test_a_mission_judges_an_object_rocking_after_a_knock_by_where_it_settles():
     assert result.success and set(result.objects_in_box) == set(rs.scene.names)
 
 
-def test_a_drop_that_misses_is_not_done_and_a_mission_never_reports_all_done_with_an_object_out():
-    # random scene 5091 (4 objects): the bowl, dropped on a pile, lay there for half a second and then slid
-    # off onto the rim; the selector took the momentary position for done ("all 4 subtasks done", success
-    # false). The judgement waits for the object to be still, so the drop fails and the bowl is tried again.
-    rs = random_scene(5091, objects=4)
-    result = run_mission(rs.scene, rs.demonstrations)
-    bowl = [a for a in result.history if a.child == "bowl"]
-    assert bowl[0].status == "failure" and bowl[0].reason == "missed the box" and len(bowl) > 1
-    assert result.success == (set(result.completed) >= set(rs.scene.names))
-    assert set(result.completed) & set(rs.scene.names) <= set(result.objects_in_box)
+def test_a_drop_that_misses_is_not_done_and_a_mission_never_reports_all_done_with_an_object_out(monkeypatch):
+    # The first drop of the default mission is sent beside the box (on the table, 6 cm past its far wall):
+    # the released object does not rest in the box, so the drop fails 'missed the box', the selector does
+    # not count the subtask done, and the object is lifted again from where it landed and dropped in.
+    first, candidates = [], Drop.candidates
+
+    def beside_the_box(self, gripper_yaw):
+        places = candidates(self, gripper_yaw)
+        if first or not places:
+            return places
+        first.append(self.object)
+        box = self.robot.world.scene.box
+        release = np.array([box.centre[0] + box.inner_size[0] / 2 + box.wall + 0.06, box.centre[1], places[0].release[2]])
+        return [dataclasses.replace(places[0], release=release)]
+
+    monkeypatch.setattr(Drop, "candidates", beside_the_box)
+    scene = load_scene(SCENE)
+    result = run_mission(scene, load_demonstrations(DEMONSTRATIONS))
+    missed = [a for a in result.history if a.child == first[0]]
+    assert [(a.status, a.reason) for a in missed[:2]] == [("failure", "missed the box"), ("success", "")]
+    assert result.success, result.message
+    assert set(result.objects_in_box) == set(scene.names)
 
 
 def _touching(a: set[int], b: set[int], times: list[float]):
