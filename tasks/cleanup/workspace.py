@@ -36,7 +36,7 @@ import numpy as np
 from robot_sim import grasp as grasping
 from robot_sim import skills as sim_skills
 from robot_sim.arm import SIDES
-from robot_sim.carry import rise_clear, turn_above_rise
+from robot_sim.carry import clear_way
 from robot_sim.control import top_down
 from robot_sim.robot import Grasp, Robot
 from tasks.cleanup.drop import Footprint, plan_drop
@@ -222,17 +222,18 @@ class Workspaces:
         """Send idle ``side`` to the first yield posture clear of ``to``'s ``claim`` (on a way clear of ``to``,
         which waits where it is meanwhile); False when none is.
 
-        The way is straight, first up clear of what stands around the hand where one is (an arm idling low
-        beside a tall object after a drop turns only above it), else straight from where it is."""
+        The way goes over what lies under it (:func:`robot_sim.carry.clear_way`: an arm idling low beside a
+        tall object after a drop turns only above it), or, where that way is not clear of ``to`` or not
+        reached, straight."""
         arm = self.robot.arms[side]
         shoulder = self.robot.data.xpos[self.robot.world.body(side[0] + "_shoulder")]
         mirror = np.array([1.0, 1.0 if side == "right" else -1.0, 1.0])
         pos, rot = arm.commanded_pose()
-        up = rise_clear(self.robot, pos, grasping.PAD_TIP_BELOW_SITE)
-        rises = [[np.array([pos[0], pos[1], up])], []] if up > pos[2] + 1e-3 else [[]]
-        for offset, yaw, rise in itertools.product(YIELD_OFFSETS, (0.0, math.pi / 2), rises):
+        for offset, yaw, over in itertools.product(YIELD_OFFSETS, (0.0, math.pi / 2), (True, False)):
             target = shoulder + mirror * offset
-            route = self.route(side, turn_above_rise(self.robot, pos, rot, [*rise, target], top_down(yaw), grasping.PAD_TIP_BELOW_SITE))
+            way = clear_way(self.robot, pos, rot, target, top_down(yaw), grasping.PAD_TIP_BELOW_SITE, "") if over \
+                else [(target, top_down(yaw))]
+            route = self.route(side, way)
             if route is None or not self._apart(side, route[-1:], None, to, claim) \
                     or not self._apart(side, route, None, to, [self._now(to), self.robot.arms[to].q]):
                 continue

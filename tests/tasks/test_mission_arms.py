@@ -355,3 +355,20 @@ def test_a_lift_is_granted_only_when_its_drop_keeps_clear_of_the_idle_arm_too():
     dropped = [e for e in candle if e.action == "drop candle"]
     assert len(dropped) == len(lifted)
     assert all(e.status == "success" for e in dropped), dropped
+
+
+def test_an_idle_arm_sent_aside_goes_over_a_stack_not_through_it():
+    # random scene 2060182557 (6 objects): the right arm, idle after its drop, was sent aside for the left
+    # arm's lift on a straight line that crossed the soap-tea-chips stack at the chips' height: the pads
+    # knocked the stack down, the chips fell off the table and the mission ended 'not visible'. The way
+    # aside now goes over what lies under it; the stack stands until its own subtasks take it apart.
+    rs = random_scene(2060182557, objects=6)
+    stack = ("soap", "tea", "chips")
+    track: list[tuple[float, np.ndarray]] = []
+    result = run_mission(rs.scene, rs.demonstrations,
+                         on_tick=lambda robot: track.append((robot.time, np.array([robot.world.position(n) for n in stack]))))
+    assert result.success, result.message
+    begun = min(a.start_time for a in result.history if a.child in stack)  # its first subtask begins
+    before = [pos for t, pos in track if t < begun]
+    assert begun > 10.0 and len(before) > 400  # the other arm's lift and the way aside came first
+    assert max(float(np.linalg.norm(pos - before[0], axis=1).max()) for pos in before) < 0.01
