@@ -152,20 +152,36 @@ def _spots(robot: Robot, half: np.ndarray, yaw: float, base: np.ndarray, taken: 
     corner = min(corners, key=lambda c: float(np.linalg.norm(c - base)))
     axes = [np.linspace(-r, r, max(1, int(2 * r / SPOT_STEP) + 1)) for r in room]
     floor0 = table.height + box.wall
+    piles = [(pc, ph, _bearing(robot, i, ph), top) for i, (pc, ph, top) in enumerate(robot.placed)]
     spots = []
     for dx in axes[0]:
         for dy in axes[1]:
             c = centre + [dx, dy]
             if any(np.all(np.abs(c - tc) < half + SPOT_GAP / 2 + th) for tc, th, _ in taken):
                 continue
-            under = [(top, np.prod(np.clip(np.minimum(pc + ph, c + half) - np.maximum(pc - ph, c - half), 0, None)))
-                     for pc, ph, top in robot.placed]
-            under = [(top, area) for top, area in under if area > 0]
+            under = [(top, _overlap(pc, bh, c, half)) for pc, ph, bh, top in piles if _overlap(pc, ph, c, half) > 0]
             floor = max((top for top, _ in under), default=floor0)
             if under and sum(a for t, a in under if t > floor - PILE_LEVEL) < MIN_SUPPORT * np.prod(2 * half):
                 continue  # it would lie on an edge and tip over
             spots.append((c, floor, float(np.linalg.norm(c - corner))))
     return spots
+
+
+def _overlap(c1: np.ndarray, h1: np.ndarray, c2: np.ndarray, h2: np.ndarray) -> float:
+    """The area (m^2) two axis-aligned rectangles (centres, half extents) share."""
+    return float(np.prod(np.clip(np.minimum(c1 + h1, c2 + h2) - np.maximum(c1 - h1, c2 - h2), 0, None)))
+
+
+def _bearing(robot: Robot, index: int, half: np.ndarray) -> np.ndarray:
+    """The half extents of what bears an object put on the pile ``robot.placed[index]`` (footprint half
+    extents ``half``): of an upright cylinder, the square inside its circle (an object on the corners of the
+    square round it lies on air and falls off); else the footprint."""
+    name = robot.dropped[index] if index < len(robot.dropped) else None
+    if name is None:
+        return half
+    obs = robot.look(name)
+    shape = obs.shape if obs.visible else robot.world.scene.object(name).shape
+    return (half - SPOT_GAP / 2) / math.sqrt(2) if shape == "cylinder" else half
 
 
 def plan_drop(robot: Robot, hand: str, q0: np.ndarray, start: np.ndarray, grip: Grasp, gripper_yaw: float,

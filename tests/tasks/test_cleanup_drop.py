@@ -1,7 +1,8 @@
 """Drops beside what lies in the box, as simulated: the finger pads, which hang below the palm beside the
 held object, do not come down on an object dropped before (found on random scene 548567872: the pad landed
 on the coffee, the carry stalled, and the oats slipped out of the hand at the next place); an object that
-fits beside the others only turned a quarter goes in turned."""
+fits beside the others only turned a quarter goes in turned; an object put on an upright cylinder lies
+within its circle."""
 
 import mujoco
 import numpy as np
@@ -68,3 +69,29 @@ def test_an_object_that_fits_only_turned_a_quarter_goes_in_turned():
     result = run_mission(rs.scene, rs.demonstrations)
     assert result.success, result.message
     assert set(result.objects_in_box) == set(rs.scene.names)
+
+
+def test_an_object_put_on_an_upright_cylinder_lies_within_its_circle_not_on_the_corners_round_it():
+    # random scene 1462263037 (2 objects): the juice was put on the oats, a 13.7 cm cylinder standing in the
+    # box, at a corner of the square round its top (60 % of the juice's footprint over that square, little of
+    # it over the circle): it fell off, out of the box, and lay on the table ('missed the box').
+    doc = {"box": {"centre": [0.569, -0.289], "inner_size": [0.2, 0.2842], "height": 0.141},
+           "objects": [{"name": "oats", "size": [0.137, 0.137, 0.1948], "mass": 1.856, "pose": [0.6361, 0.0586, 10.2], "shape": "cylinder"},
+                       {"name": "juice", "size": [0.046, 0.046, 0.0966], "mass": 0.138, "pose": [0.3596, 0.004, 56.1], "shape": "cylinder"}]}
+    robot = Robot(cleanup_world(scene_from_dict(doc, "on a cylinder")))
+    _lift(robot, "oats", "right")
+    assert skills.run(robot, Drop(robot, "oats")) is Status.SUCCESS
+    oats = robot.look("oats")
+    _lift(robot, "juice", "right")
+    grip, rot = robot.held["right"], robot.arms["right"].commanded_pose()[1]
+    for t in drop_targets(robot, grip, float(np.arctan2(-rot[0, 1], rot[1, 1])), hand="right"):
+        (cx, cy), half, _ = t.footprint
+        nearest = np.clip(oats.position[:2], np.array([cx, cy]) - half, np.array([cx, cy]) + half)
+        on_it = t.release[2] - grip.depth > oats.position[2]
+        if on_it:  # on the oats: its centre well inside the circle
+            assert np.linalg.norm(np.array([cx, cy]) - oats.position[:2]) < oats.size[0] / 2 - grip.size[0] / 4
+        else:  # beside it: clear of the circle
+            assert np.linalg.norm(nearest - oats.position[:2]) >= oats.size[0] / 2
+    drop = Drop(robot, "juice")
+    assert skills.run(robot, drop) is Status.SUCCESS, drop.reason
+    assert robot.world.in_box("juice") and robot.world.in_box("oats")
