@@ -223,13 +223,13 @@ class Workspaces:
         which waits where it is meanwhile); False when none is.
 
         The way goes over what lies under it (:func:`robot_sim.carry.clear_way`: an arm idling low beside a
-        tall object after a drop turns only above it), or, where that way is not clear of ``to`` or not
-        reached, straight."""
+        tall object after a drop turns only above it); only where no such way to any yield posture is clear
+        of ``to`` (and reached), a straight one."""
         arm = self.robot.arms[side]
         shoulder = self.robot.data.xpos[self.robot.world.body(side[0] + "_shoulder")]
         mirror = np.array([1.0, 1.0 if side == "right" else -1.0, 1.0])
         pos, rot = arm.commanded_pose()
-        for offset, yaw, over in itertools.product(YIELD_OFFSETS, (0.0, math.pi / 2), (True, False)):
+        for over, offset, yaw in itertools.product((True, False), YIELD_OFFSETS, (0.0, math.pi / 2)):
             target = shoulder + mirror * offset
             way = clear_way(self.robot, pos, rot, target, top_down(yaw), grasping.PAD_TIP_BELOW_SITE, "") if over \
                 else [(target, top_down(yaw))]

@@ -5,6 +5,7 @@ import json
 
 import mujoco
 import numpy as np
+import pytest
 
 from robot_sim import skills
 from robot_sim.robot import Robot
@@ -357,13 +358,15 @@ def test_a_lift_is_granted_only_when_its_drop_keeps_clear_of_the_idle_arm_too():
     assert all(e.status == "success" for e in dropped), dropped
 
 
-def test_an_idle_arm_sent_aside_goes_over_a_stack_not_through_it():
+@pytest.mark.parametrize("seed, objects, stack", [(2060182557, 6, ("soap", "tea", "chips")), (1769530655, 8, ("can", "tea", "napkins"))])
+def test_an_idle_arm_sent_aside_goes_over_a_stack_not_through_it(seed, objects, stack):
     # random scene 2060182557 (6 objects): the right arm, idle after its drop, was sent aside for the left
     # arm's lift on a straight line that crossed the soap-tea-chips stack at the chips' height: the pads
     # knocked the stack down, the chips fell off the table and the mission ended 'not visible'. The way
-    # aside now goes over what lies under it; the stack stands until its own subtasks take it apart.
-    rs = random_scene(2060182557, objects=6)
-    stack = ("soap", "tea", "chips")
+    # aside now goes over what lies under it. In random scene 1769530655 (8 objects) that way to the first
+    # yield posture came too near the other arm, and the straight way to it knocked the can-tea-napkins stack
+    # down: the ways over what lies below, to any yield posture, come before a straight one.
+    rs = random_scene(seed, objects=objects)
     track: list[tuple[float, np.ndarray]] = []
     result = run_mission(rs.scene, rs.demonstrations,
                          on_tick=lambda robot: track.append((robot.time, np.array([robot.world.position(n) for n in stack]))))
