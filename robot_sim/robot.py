@@ -125,14 +125,8 @@ class Robot:
         """The highest top (z) of what the camera sees within ``radius`` of ``position`` (not ``exclude``),
         the table's height when nothing is there. Distances are to the footprint, not the centre: a long
         object's end may be near though its centre is not."""
-        top = self.world.scene.table.height
-        for name in self.world.scene.names:
-            if name == exclude or self.holder(name) is not None:
-                continue
-            obs = self.look(name)
-            if obs.visible and rect_distance(position, _footprint(obs)) < radius:
-                top = max(top, float(obs.position[2] + obs.size[2] / 2))
-        return top
+        return max([self.world.scene.table.height,
+                    *(top for _, rect, top in self._seen(exclude) if rect_distance(position, rect) < radius)])
 
     def top_under(self, rect, exclude: str = "") -> float:
         """The highest top (z) of what the camera sees whose footprint overlaps ``rect`` (``((x, y), (sx,
@@ -143,15 +137,19 @@ class Robot:
         """The highest top (z) of what the camera sees whose footprint overlaps ``rect``, and whose it is;
         the table's height and None when nothing does."""
         top, which = self.world.scene.table.height, None
+        for name, seen, z in self._seen(exclude):
+            if z > top and rects_overlap(rect, seen):
+                top, which = z, name
+        return top, which
+
+    def _seen(self, exclude: str):
+        """Each object the camera sees that no hand holds (not ``exclude``): its name, footprint and top (z)."""
         for name in self.world.scene.names:
             if name == exclude or self.holder(name) is not None:
                 continue
             obs = self.look(name)
-            if obs.visible and rects_overlap(rect, _footprint(obs)):
-                z = float(obs.position[2] + obs.size[2] / 2)
-                if z > top:
-                    top, which = z, name
-        return top, which
+            if obs.visible:
+                yield name, _footprint(obs), float(obs.position[2] + obs.size[2] / 2)
 
     def parked_hand(self, side: str) -> tuple[Rect, float]:
         """Where hand ``side`` is at its park posture: its outline on the table and its lowest point
