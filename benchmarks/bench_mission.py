@@ -63,8 +63,8 @@ def _pictures() -> list[str]:
 RANDOM_SEEDS = range(1000, 1200)
 RANDOM_OBJECTS = (2, 8)
 RANDOM_WORKERS = 2
-#: 10-object missions timed (seeds outside the tuning range).
-TEN_OBJECT_SEEDS = (1000, 1001, 1002)
+#: 10-object missions timed (seeds outside the tuning range; 1002 has no layout of 10 objects).
+TEN_OBJECT_SEEDS = (1000, 1001, 1003)
 
 
 def _random_mission(_shared, seed: int) -> tuple[int, int, bool, str]:

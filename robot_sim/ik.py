@@ -24,6 +24,7 @@ STALL_ITERATIONS = 20
 NULL_SPACE_DAMPING = 1e-3
 #: Within this distance (m) of the target the pull stops, so that it neither biases nor stalls the solution.
 POSTURE_RADIUS = 0.01
+_DAMPING_SQ, _NULL_SPACE_DAMPING_SQ = DAMPING**2 * np.eye(6), NULL_SPACE_DAMPING**2 * np.eye(6)
 
 
 @dataclass(frozen=True)
@@ -76,8 +77,8 @@ def dls_step(
     for _ in range(len(q)):
         j = full * free
         jjt = j @ j.T
-        exact = jjt + NULL_SPACE_DAMPING**2 * np.eye(6)
-        jjt[np.diag_indices(6)] += DAMPING**2
+        exact = jjt + _NULL_SPACE_DAMPING_SQ
+        jjt += _DAMPING_SQ
         dq = np.linalg.solve(jjt, err) @ j  # J^T (J J^T + l^2 I)^-1 err, as jjt is symmetric
         if posture_gain:
             p = pull * free

@@ -107,8 +107,9 @@ def _targets(robot: Robot, grip: Grasp, ranked: list, count: int) -> list[DropTa
     rim_release = table.height + box.height + RIM_CLEARANCE - grasping.PALM_ABOVE_SITE
     parked = [robot.parked_hand(side) for side in robot.arms]
     targets: list[DropTarget] = []
+    released = np.empty((0, 2))
     for _, spot, floor, yaw, half in ranked:
-        if any(np.linalg.norm(spot - t.release[:2]) < SPOT_SPREAD for t in targets):
+        if np.any(np.linalg.norm(released - spot, axis=1) < SPOT_SPREAD):
             continue
         palm = grasping.palm_rectangle(spot, yaw)
         beside = max((top for c, sz, r, top in tops if rects_overlap(palm, (c, sz, r))), default=-math.inf)
@@ -127,6 +128,7 @@ def _targets(robot: Robot, grip: Grasp, ranked: list, count: int) -> list[DropTa
             continue  # a parked hand would come down on it
         targets.append(DropTarget(release=np.array([spot[0], spot[1], release_z]), yaw=float(yaw),
                                   footprint=(spot, half + SPOT_GAP / 2, top)))
+        released = np.vstack([released, spot])
         if len(targets) == count:
             break
     return targets
@@ -151,25 +153,29 @@ def _spots(robot: Robot, half: np.ndarray, yaw: float, base: np.ndarray, taken: 
     corners = [centre + np.array([sx, sy]) * room for sx in (-1, 1) for sy in (-1, 1)]
     corner = min(corners, key=lambda c: float(np.linalg.norm(c - base)))
     axes = [np.linspace(-r, r, max(1, int(2 * r / SPOT_STEP) + 1)) for r in room]
+    grid = centre + np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 2)
+    free = np.ones(len(grid), bool)
+    for tc, th, _ in taken:
+        free &= ~np.all(np.abs(grid - tc) < half + SPOT_GAP / 2 + th, axis=1)
+    grid = grid[free]
+    # per pile: whether each spot lies on it, the area bearing it there, and its top
     floor0 = table.height + box.wall
     piles = [(pc, ph, _bearing(robot, i, ph), top) for i, (pc, ph, top) in enumerate(robot.placed)]
-    spots = []
-    for dx in axes[0]:
-        for dy in axes[1]:
-            c = centre + [dx, dy]
-            if any(np.all(np.abs(c - tc) < half + SPOT_GAP / 2 + th) for tc, th, _ in taken):
-                continue
-            under = [(top, _overlap(pc, bh, c, half)) for pc, ph, bh, top in piles if _overlap(pc, ph, c, half) > 0]
-            floor = max((top for top, _ in under), default=floor0)
-            if under and sum(a for t, a in under if t > floor - PILE_LEVEL) < MIN_SUPPORT * np.prod(2 * half):
-                continue  # it would lie on an edge and tip over
-            spots.append((c, floor, float(np.linalg.norm(c - corner))))
-    return spots
+    on = np.array([_overlap(pc, ph, grid, half) > 0 for pc, ph, _, _ in piles], bool).reshape(len(piles), len(grid))
+    borne = np.array([_overlap(pc, bh, grid, half) for pc, _, bh, _ in piles]).reshape(len(piles), len(grid))
+    tops = np.array([top for *_, top in piles]).reshape(-1, 1)
+    under = on.any(axis=0)
+    floor = np.where(under, np.where(on, tops, -np.inf).max(axis=0, initial=-np.inf), floor0)
+    support = np.where(on & (tops > floor - PILE_LEVEL), borne, 0.0).sum(axis=0)
+    keep = ~under | (support >= MIN_SUPPORT * np.prod(2 * half))  # else it would lie on an edge and tip over
+    distance = np.linalg.norm(grid - corner, axis=1)
+    return [(grid[i], float(floor[i]), float(distance[i])) for i in np.flatnonzero(keep)]
 
 
-def _overlap(c1: np.ndarray, h1: np.ndarray, c2: np.ndarray, h2: np.ndarray) -> float:
-    """The area (m^2) two axis-aligned rectangles (centres, half extents) share."""
-    return float(np.prod(np.clip(np.minimum(c1 + h1, c2 + h2) - np.maximum(c1 - h1, c2 - h2), 0, None)))
+def _overlap(c1: np.ndarray, h1: np.ndarray, c2: np.ndarray, h2: np.ndarray) -> np.ndarray:
+    """The area (m^2) two axis-aligned rectangles (centres, half extents) share; of many at once where
+    ``c2`` holds one centre per row."""
+    return np.prod(np.clip(np.minimum(c1 + h1, c2 + h2) - np.maximum(c1 - h1, c2 - h2), 0, None), axis=-1)
 
 
 def _bearing(robot: Robot, index: int, half: np.ndarray) -> np.ndarray:

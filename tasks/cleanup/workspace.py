@@ -257,7 +257,7 @@ class Workspaces:
                 for g1, p1, m1, r1 in geoms_a:
                     d.geom_xpos[g1], d.geom_xmat[g1] = p1, m1
                     for g2, p2, m2, r2 in geoms_b:
-                        if float(np.linalg.norm(p1 - p2)) > r1 + r2 + reach:
+                        if math.dist(p1, p2) > r1 + r2 + reach:
                             continue
                         d.geom_xpos[g2], d.geom_xmat[g2] = p2, m2
                         if mujoco.mj_geomDistance(model, d, g1, g2, reach, None) < reach:
