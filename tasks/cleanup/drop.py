@@ -66,18 +66,20 @@ def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DRO
     none overlapping the footprints ``taken`` (promised to another drop: nothing lies there yet to put this
     one on, and that drop will need the room).
 
-    The gripper turns by the least angle that aligns the object with the box's walls, or, where that way
-    round no place is found, by the quarter turn beside it. A place is a point
+    The gripper turns by the least angle that aligns the object with the box's walls, or by the quarter
+    turn beside it (a cylinder: not at all, or a quarter turn); the palm, long across the grip, then lies
+    the other way over what stands beside. A place is a point
     of a grid of :data:`SPOT_STEP` inside the walls (keeping :data:`SPOT_MARGIN` from the walls the open pads
     go down beside, :data:`SPOT_MARGIN_ALONG` from the others); lower is
-    better (the box bottom while there is room, else the lowest of what was dropped before), then nearer
+    better (the box bottom while there is room, else the lowest of what was dropped before), then the
+    lesser turn, then nearer
     to the box's corner closest to the shoulder of ``hand`` (None: to the robot), so that the box fills
     from the corner the arm reaches best. No place puts the object under a parked hand
     (:func:`robot_sim.reach.under_parked_hand`): an arm going home would knock it.
     """
     size = np.array(grip.size[:2])
-    if grip.shape == "cylinder":
-        turns = [(gripper_yaw, size / 2)]
+    if grip.shape == "cylinder":  # any yaw holds it: the palm may lie either way across the box
+        turns = [(gripper_yaw, size / 2), (gripper_yaw - math.copysign(math.pi / 2, gripper_yaw), size / 2)]
     else:
         options = []
         for k in range(4):  # object yaw k * 90 deg; the gripper is symmetric, so half turns are free
@@ -85,17 +87,14 @@ def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DRO
             turn = (g - gripper_yaw + math.pi / 2) % math.pi - math.pi / 2
             options.append((abs(turn), k % 2, gripper_yaw + turn))
         options.sort()
-        # the least turn that aligns it with the walls; the quarter turn beside it where that finds no place
+        # the least turn that aligns it with the walls, and the quarter turn beside it
         turns = [(yaw, size[::-1] / 2 if odd else size / 2) for _, odd, yaw in (options[0], next(o for o in options if o[1] != options[0][1]))]
     base = np.asarray(robot.world.scene.robot.base) if hand is None else robot.data.xpos[robot.world.body(hand[0] + "_shoulder")][:2]
-    for order, (yaw, half) in enumerate(turns):
-        ranked = sorted((((round(floor, 2), distance), spot, floor, yaw, half)
-                         for spot, floor, distance in _spots(robot, half, yaw, base, taken, must_fit=order > 0)),
-                        key=lambda r: r[0])
-        targets = _targets(robot, grip, ranked, count)
-        if targets:
-            return targets
-    return []
+    ranked = sorted((((round(floor, 2), order, distance), spot, floor, yaw, half)
+                     for order, (yaw, half) in enumerate(turns)
+                     for spot, floor, distance in _spots(robot, half, yaw, base, taken, must_fit=order > 0)),
+                    key=lambda r: r[0])
+    return _targets(robot, grip, ranked, count)
 
 
 def _targets(robot: Robot, grip: Grasp, ranked: list, count: int) -> list[DropTarget]:

@@ -1,8 +1,8 @@
 """Drops beside what lies in the box, as simulated: the finger pads, which hang below the palm beside the
 held object, do not come down on an object dropped before (found on random scene 548567872: the pad landed
 on the coffee, the carry stalled, and the oats slipped out of the hand at the next place); an object that
-fits beside the others only turned a quarter goes in turned; an object put on an upright cylinder lies
-within its circle."""
+fits beside the others only turned a quarter goes in turned, and a cylinder beside a tall one with the palm
+turned the other way; an object put on an upright cylinder lies within its circle."""
 
 import mujoco
 import numpy as np
@@ -69,6 +69,22 @@ def test_an_object_that_fits_only_turned_a_quarter_goes_in_turned():
     result = run_mission(rs.scene, rs.demonstrations)
     assert result.success, result.message
     assert set(result.objects_in_box) == set(rs.scene.names)
+
+
+def test_a_cylinder_goes_in_beside_a_tall_one_with_the_palm_turned_the_other_way():
+    # random scene 1862113995 (2 objects): a 24.5 cm mug stands in the 22 x 35 cm box, 12 cm above its rim.
+    # The 14 cm jar fits on the bottom beside it, but the palm, 27 cm long across the grip, lay over the mug
+    # the way the wrist held the jar: released above the mug, the jar would fall 12 cm, so no place was
+    # left ('unreachable by either arm'). A cylinder may be held either way: the palm turned a quarter
+    # keeps off the mug.
+    rs = random_scene(1862113995, objects=2)
+    robot = Robot(cleanup_world(rs.scene))
+    result = run_mission(rs.scene, rs.demonstrations, robot=robot)
+    assert result.success, result.message
+    jar, mug = robot.look("jar"), robot.look("mug")
+    bottom = rs.scene.table.height + rs.scene.box.wall
+    assert abs(jar.position[2] - jar.size[2] / 2 - bottom) < 0.005  # on the box's bottom
+    assert abs(mug.position[2] - mug.size[2] / 2 - bottom) < 0.005  # and the mug still upright beside it
 
 
 def test_an_object_put_on_an_upright_cylinder_lies_within_its_circle_not_on_the_corners_round_it():
