@@ -4,6 +4,7 @@ object away (:func:`pick_and_drop`), the one answer that arm choice and the scen
 
 from __future__ import annotations
 
+import dataclasses
 import typing
 
 import networkx as nx
@@ -70,12 +71,20 @@ def doable(structure: TaskStructure, scene_objects: typing.Collection[str], skip
     )
 
 
-def pick_and_drop(robot: Robot, side: str, obs: Observation, drops: bool = True, q0: np.ndarray | None = None) -> Reach | None:
+@dataclasses.dataclass(frozen=True)
+class Clearing(Reach):
+    """The reach of a lift and the drop after it (the cost adds up both), and how high (m) above the box's
+    bottom the drop lets the object go (0 for a lift alone): onto what was dropped before, higher."""
+
+    release_height: float = 0.0
+
+
+def pick_and_drop(robot: Robot, side: str, obs: Observation, drops: bool = True, q0: np.ndarray | None = None) -> Clearing | None:
     """Whether ``side`` can lift the object seen as ``obs`` (the approach over what lies on its way, the grasp
     and the lift, as :class:`robot_sim.skills.Lift` plans them, with the hand clear of the box:
     :func:`robot_sim.skills.fixture_in_the_way`) and, when it ``drops``, carry it on to the first
     place in the box it reaches (:func:`tasks.cleanup.drop.plan_drop`), starting from posture ``q0`` (default:
-    its commanded posture); the reach of the whole (its cost adds up both), None when it cannot."""
+    its commanded posture); the reach of the whole, None when it cannot."""
     arm = robot.arms[side]
     q = arm.q if q0 is None else q0
     plan = sim_skills.plan_lift(robot, obs)
@@ -86,9 +95,11 @@ def pick_and_drop(robot: Robot, side: str, obs: Observation, drops: bool = True,
     if not pick.reachable:
         return None
     if not drops:
-        return pick
+        return Clearing(side, True, pick.cost, pick.q)
     grip = Grasp(obs.name, plan.depth, plan.height, plan.grasp, tuple(obs.size), obs.shape, float(obs.yaw - plan.yaw), plan.width)
     planned = plan_drop(robot, side, pick.q, plan.lifted, grip, plan.yaw)
     if planned is None:
         return None
-    return Reach(side, True, pick.cost + planned[2].cost, planned[2].q)
+    target, _, carry = planned
+    bottom = robot.world.scene.table.height + robot.world.scene.box.wall
+    return Clearing(side, True, pick.cost + carry.cost, carry.q, float(target.release[2] - grip.depth - bottom))

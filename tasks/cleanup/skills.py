@@ -19,8 +19,9 @@ raised until the thread's next action: the holding hand of a bimanual subtask) a
 Arms are chosen at run time (:class:`ArmChooser`, given to each thread's :class:`bt_nodes.HandSlot` as its
 ``rank``): when a thread starts, each arm is asked whether its IK reaches the grasp (approach, grasp, lift)
 and, for a thread that drops the object, the carry and the release over the box; the able arms are taken
-cheapest first (joint travel, joint-limit margin), an arm that failed ``unreachable`` on the object after
-one that has not. An arm that failed ``unreachable`` on an object :data:`UNREACHABLE_TRIES` times is not
+the one whose drop goes lower into the box first (the bottom before what was dropped before), then the
+cheapest (joint travel, joint-limit margin), an arm that failed ``unreachable`` on the object after one that
+has not. An arm that failed ``unreachable`` on an object :data:`UNREACHABLE_TRIES` times is not
 asked again for it until something has been dropped (the world changed); when no arm is left the thread
 fails at once with ``unreachable by either arm``.
 """
@@ -56,6 +57,10 @@ STUCK_TIME = 1.0
 #: something is dropped): one failure of a move the IK check passed need not repeat (a stall, the other
 #: arm in the way), and a mission of two objects lost the object at once.
 UNREACHABLE_TRIES = 2
+#: Of two arms, the one whose drop lets the object go lower into the box (by at least a centimetre: the
+#: decimals kept) comes first: on the bottom, not on what was dropped before, where an arm reaching less far
+#: across the box finds its place.
+DROP_LEVEL = 2
 
 _STATUS = {
     sim_skills.Status.RUNNING: Status.RUNNING,
@@ -256,8 +261,8 @@ class ArmChooser:
         costs = []
         for side in candidates:
             able = pick_and_drop(robot, side, obs, drops)
-            if able is not None:
-                costs.append((self.failed[obj, side], able.cost, side))  # an arm that failed on it goes after one that has not
+            if able is not None:  # an arm that failed on it goes after one that has not; one that drops it lower first
+                costs.append((self.failed[obj, side], round(able.release_height, DROP_LEVEL), able.cost, side))
         if not costs:
             return ArmChoice((), reasons.UNREACHABLE_BY_EITHER_ARM)
         return ArmChoice(tuple(side for *_, side in sorted(costs)))

@@ -375,3 +375,17 @@ def test_an_idle_arm_sent_aside_goes_over_a_stack_not_through_it(seed, objects, 
     before = [pos for t, pos in track if t < begun]
     assert begun > 10.0 and len(before) > 400  # the other arm's lift and the way aside came first
     assert max(float(np.linalg.norm(pos - before[0], axis=1).max()) for pos in before) < 0.01
+
+
+def test_of_two_arms_the_one_whose_drop_goes_lower_into_the_box_takes_the_object():
+    # random scene 152675979 (3 objects): the 18 cm juice stands on the right, the box on the left, where the
+    # 20 cm candle already lies. The right arm, cheaper to the juice, reached no place on the bottom beside
+    # the candle, only the candle's top: the juice stood on it, high above the rim, and the zwieback found no place
+    # left ('unreachable by either arm'). The left arm reaches the bottom beside the candle.
+    rs = random_scene(152675979, objects=3)
+    robot = Robot(cleanup_world(rs.scene))
+    result = run_mission(rs.scene, rs.demonstrations, robot=robot)
+    assert result.success, result.message
+    assert [a.hand for a in result.attempts if a.object == "juice" and a.status == "success"] == ["left"]
+    juice, bottom = robot.look("juice"), rs.scene.table.height + rs.scene.box.wall
+    assert abs(juice.position[2] - juice.size[2] / 2 - bottom) < 0.005
