@@ -387,5 +387,5 @@ def test_of_two_arms_the_one_whose_drop_goes_lower_into_the_box_takes_the_object
     result = run_mission(rs.scene, rs.demonstrations, robot=robot)
     assert result.success, result.message
     assert [a.hand for a in result.attempts if a.object == "juice" and a.status == "success"] == ["left"]
-    juice, bottom = robot.look("juice"), rs.scene.table.height + rs.scene.box.wall
-    assert abs(juice.position[2] - juice.size[2] / 2 - bottom) < 0.005
+    juice, bottom = robot.data.xpos[robot.world.body("juice")], rs.scene.table.height + rs.scene.box.wall
+    assert abs(juice[2] - rs.scene.object("juice").size[2] / 2 - bottom) < 0.005  # on the box's bottom
