@@ -90,15 +90,44 @@ def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DRO
         # the least turn that aligns it with the walls, and the quarter turn beside it
         turns = [(yaw, size[::-1] / 2 if odd else size / 2) for _, odd, yaw in (options[0], next(o for o in options if o[1] != options[0][1]))]
     base = np.asarray(robot.world.scene.robot.base) if hand is None else robot.data.xpos[robot.world.body(hand[0] + "_shoulder")][:2]
-    ranked = sorted((((round(floor, 2), order, distance), spot, floor, yaw, half)
-                     for order, (yaw, half) in enumerate(turns)
-                     for spot, floor, distance in _spots(robot, half, yaw, base, taken, must_fit=order > 0)),
-                    key=lambda r: r[0])
-    return _targets(robot, grip, ranked, count)
+    spots = [_spots(robot, half, yaw, base, taken, must_fit=order > 0) for order, (yaw, half) in enumerate(turns)]
+    centres, floors, distances = (np.concatenate([s[k] for s in spots]) for k in range(3))
+    turn = np.repeat(np.arange(len(turns)), [len(s[0]) for s in spots])
+    best = np.lexsort((distances, turn, np.round(floors, 2)))  # lower first, then the lesser turn, then the corner
+    ranked = ((centres[i], floors[i], *turns[turn[i]]) for i in best)
+    return _leaving_room(robot, grip.object, _targets(robot, grip, ranked, count))
 
 
-def _targets(robot: Robot, grip: Grasp, ranked: list, count: int) -> list[DropTarget]:
-    """Of the ``ranked`` spots (best first), up to ``count`` places at least :data:`SPOT_SPREAD` apart where
+def _leaving_room(robot: Robot, name: str, targets: list[DropTarget]) -> list[DropTarget]:
+    """``targets`` with those that leave room in the box for every object still on the table first, each in
+    its order: a small object put in the middle of the box could leave no straight run long enough for a
+    long one. Room for an object is a spot on the bottom or on a pile (:func:`_spots`, either way round)
+    off the target's footprint."""
+    if len(targets) < 2:
+        return targets
+    base = np.asarray(robot.world.scene.robot.base)
+    rooms = []  # per object still on the table: its half extents and the centres of its spots, either way round
+    for other in robot.world.scene.names:
+        if other == name or other in robot.dropped or robot.holder(other) is not None:
+            continue
+        obs = robot.look(other)
+        if obs.visible:
+            half = np.asarray(obs.size[:2], float) / 2
+            rooms.append([(h, _spots(robot, h, yaw, base, (), must_fit=True)[0]) for h, yaw in ((half, 0.0), (half[::-1], math.pi / 2))])
+    if not rooms:
+        return targets
+    at, spans = np.array([t.footprint[0] for t in targets]), np.array([t.footprint[1] for t in targets])
+    roomy = np.ones(len(targets), bool)
+    for ways in rooms:  # some spot of it, either way round, off each target's footprint
+        room = np.zeros(len(targets), bool)
+        for h, c in ways:
+            room |= ~np.all(np.abs(c[None] - at[:, None]) < (h + SPOT_GAP / 2 + spans)[:, None], axis=2).all(axis=1)
+        roomy &= room
+    return [t for t, r in zip(targets, roomy) if r] + [t for t, r in zip(targets, roomy) if not r]
+
+
+def _targets(robot: Robot, grip: Grasp, ranked: typing.Iterable, count: int) -> list[DropTarget]:
+    """Of the ``ranked`` spots (centre, floor, gripper yaw, half extents; best first), up to ``count`` places at least :data:`SPOT_SPREAD` apart where
     the hand clears what lies beside them and no parked hand comes down (see :func:`drop_targets`)."""
     box, table = robot.world.scene.box, robot.world.scene.table
     # the palm, long across the grip, reaches over what lies in the box beside the spot: it must clear it
@@ -107,7 +136,7 @@ def _targets(robot: Robot, grip: Grasp, ranked: list, count: int) -> list[DropTa
     parked = [robot.parked_hand(side) for side in robot.arms]
     targets: list[DropTarget] = []
     released = np.empty((0, 2))
-    for _, spot, floor, yaw, half in ranked:
+    for spot, floor, yaw, half in ranked:
         if np.any(np.linalg.norm(released - spot, axis=1) < SPOT_SPREAD):
             continue
         palm = grasping.palm_rectangle(spot, yaw)
@@ -135,9 +164,9 @@ def _targets(robot: Robot, grip: Grasp, ranked: list, count: int) -> list[DropTa
 
 def _spots(robot: Robot, half: np.ndarray, yaw: float, base: np.ndarray, taken: typing.Sequence[Footprint], must_fit: bool):
     """The grid spots in the box for an object of half extents ``half`` held at gripper ``yaw``, none on
-    ``taken``, each with the floor it lies on (the box bottom or what was dropped there) and its distance
-    to the box's corner nearest ``base`` (see :func:`drop_targets`). Where the margins leave no room, the
-    spots on the box's middle lines, unless it ``must_fit`` (then none)."""
+    ``taken``: their centres, the floor each lies on (the box bottom or what was dropped there) and its
+    distance to the box's corner nearest ``base`` (see :func:`drop_targets`), as arrays. Where the margins
+    leave no room, the spots on the box's middle lines, unless it ``must_fit`` (then none)."""
     box, table = robot.world.scene.box, robot.world.scene.table
     centre = np.asarray(box.centre)
     # the open pads go down beside the object's sides across the closing direction, and not beside the others
@@ -147,7 +176,7 @@ def _spots(robot: Robot, half: np.ndarray, yaw: float, base: np.ndarray, taken: 
     margin[0 if along_y else 1] = SPOT_MARGIN_ALONG + beyond
     room = np.asarray(box.inner_size) / 2 - half - margin
     if must_fit and np.any(room < 0):
-        return []
+        return np.empty((0, 2)), np.empty(0), np.empty(0)
     room = np.maximum(room, 0.0)
     corners = [centre + np.array([sx, sy]) * room for sx in (-1, 1) for sy in (-1, 1)]
     corner = min(corners, key=lambda c: float(np.linalg.norm(c - base)))
@@ -167,8 +196,7 @@ def _spots(robot: Robot, half: np.ndarray, yaw: float, base: np.ndarray, taken: 
     floor = np.where(under, np.where(on, tops, -np.inf).max(axis=0, initial=-np.inf), floor0)
     support = np.where(on & (tops > floor - PILE_LEVEL), borne, 0.0).sum(axis=0)
     keep = ~under | (support >= MIN_SUPPORT * np.prod(2 * half))  # else it would lie on an edge and tip over
-    distance = np.linalg.norm(grid - corner, axis=1)
-    return [(grid[i], float(floor[i]), float(distance[i])) for i in np.flatnonzero(keep)]
+    return grid[keep], floor[keep], np.linalg.norm(grid[keep] - corner, axis=1)
 
 
 def _overlap(c1: np.ndarray, h1: np.ndarray, c2: np.ndarray, h2: np.ndarray) -> np.ndarray:

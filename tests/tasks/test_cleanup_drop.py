@@ -2,7 +2,8 @@
 held object, do not come down on an object dropped before (found on random scene 548567872: the pad landed
 on the coffee, the carry stalled, and the oats slipped out of the hand at the next place); an object that
 fits beside the others only turned a quarter goes in turned, and a cylinder beside a tall one with the palm
-turned the other way; an object put on an upright cylinder lies within its circle."""
+turned the other way; small objects leave room for a long one still to come; an object put on an upright
+cylinder lies within its circle."""
 
 import mujoco
 import numpy as np
@@ -81,10 +82,20 @@ def test_a_cylinder_goes_in_beside_a_tall_one_with_the_palm_turned_the_other_way
     robot = Robot(cleanup_world(rs.scene))
     result = run_mission(rs.scene, rs.demonstrations, robot=robot)
     assert result.success, result.message
-    jar, mug = robot.look("jar"), robot.look("mug")
     bottom = rs.scene.table.height + rs.scene.box.wall
-    assert abs(jar.position[2] - jar.size[2] / 2 - bottom) < 0.005  # on the box's bottom
-    assert abs(mug.position[2] - mug.size[2] / 2 - bottom) < 0.005  # and the mug still upright beside it
+    for name in ("jar", "mug"):  # the jar on the box's bottom, the mug still upright beside it
+        assert abs(robot.data.xpos[robot.world.body(name)][2] - rs.scene.object(name).size[2] / 2 - bottom) < 0.005
+
+
+def test_small_objects_leave_room_for_a_long_one_still_on_the_table():
+    # random scene 890435399 (4 objects): the jar, the flour and the noodles went into the 20 x 33 cm box
+    # first, each nearest the corner the arm reaches best, and left no straight run long enough for the
+    # 19 cm candle ('unreachable by either arm'). A place that leaves room for what is still on the table
+    # comes first.
+    rs = random_scene(890435399, objects=4)
+    result = run_mission(rs.scene, rs.demonstrations)
+    assert result.success, result.message
+    assert [a.object for a in result.attempts if a.status == "success"][-1] == "candle"
 
 
 def test_an_object_put_on_an_upright_cylinder_lies_within_its_circle_not_on_the_corners_round_it():
