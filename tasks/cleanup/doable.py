@@ -73,10 +73,12 @@ def doable(structure: TaskStructure, scene_objects: typing.Collection[str], skip
 
 @dataclasses.dataclass(frozen=True)
 class Clearing(Reach):
-    """The reach of a lift and the drop after it (the cost adds up both), and how high (m) above the box's
-    bottom the drop lets the object go (0 for a lift alone): onto what was dropped before, higher."""
+    """The reach of a lift and the drop after it (the cost adds up both), how high (m) above the box's
+    bottom the drop lets the object go (0 for a lift alone): onto what was dropped before, higher; and
+    whether the wrist takes the quarter turn to its place in the box instead of the least one."""
 
     release_height: float = 0.0
+    turned: bool = False
 
 
 def pick_and_drop(robot: Robot, side: str, obs: Observation, drops: bool = True, q0: np.ndarray | None = None) -> Clearing | None:
@@ -102,4 +104,4 @@ def pick_and_drop(robot: Robot, side: str, obs: Observation, drops: bool = True,
         return None
     target, _, carry = planned
     bottom = robot.world.scene.table.height + robot.world.scene.box.wall
-    return Clearing(side, True, pick.cost + carry.cost, carry.q, float(target.release[2] - grip.depth - bottom))
+    return Clearing(side, True, pick.cost + carry.cost, carry.q, float(target.release[2] - grip.depth - bottom), target.turned)

@@ -55,9 +55,11 @@ Footprint = tuple[np.ndarray, np.ndarray, float]
 @dataclass(frozen=True)
 class DropTarget(PlaceTarget):
     """Where a held object goes in the box: the grip-site position of the ``release``, the gripper ``yaw``
-    there, and the ``footprint`` (centre xy, half extents xy, top z when it lies there)."""
+    there, the ``footprint`` (centre xy, half extents xy, top z when it lies there), and whether the gripper
+    takes the quarter turn there instead of the least one (``turned``)."""
 
     footprint: Footprint
+    turned: bool = False
 
 
 def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DROP_CANDIDATES,
@@ -94,7 +96,7 @@ def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DRO
     centres, floors, distances = (np.concatenate([s[k] for s in spots]) for k in range(3))
     turn = np.repeat(np.arange(len(turns)), [len(s[0]) for s in spots])
     best = np.lexsort((distances, turn, np.round(floors, 2)))  # lower first, then the lesser turn, then the corner
-    ranked = ((centres[i], floors[i], *turns[turn[i]]) for i in best)
+    ranked = ((centres[i], floors[i], *turns[turn[i]], turn[i] > 0) for i in best)
     return _leaving_room(robot, grip.object, _targets(robot, grip, ranked, count))
 
 
@@ -127,7 +129,7 @@ def _leaving_room(robot: Robot, name: str, targets: list[DropTarget]) -> list[Dr
 
 
 def _targets(robot: Robot, grip: Grasp, ranked: typing.Iterable, count: int) -> list[DropTarget]:
-    """Of the ``ranked`` spots (centre, floor, gripper yaw, half extents; best first), up to ``count`` places at least :data:`SPOT_SPREAD` apart where
+    """Of the ``ranked`` spots (centre, floor, gripper yaw, half extents, quarter turn; best first), up to ``count`` places at least :data:`SPOT_SPREAD` apart where
     the hand clears what lies beside them and no parked hand comes down (see :func:`drop_targets`)."""
     box, table = robot.world.scene.box, robot.world.scene.table
     # the palm, long across the grip, reaches over what lies in the box beside the spot: it must clear it
@@ -136,7 +138,7 @@ def _targets(robot: Robot, grip: Grasp, ranked: typing.Iterable, count: int) -> 
     parked = [robot.parked_hand(side) for side in robot.arms]
     targets: list[DropTarget] = []
     released = np.empty((0, 2))
-    for spot, floor, yaw, half in ranked:
+    for spot, floor, yaw, half, turned in ranked:
         if np.any(np.linalg.norm(released - spot, axis=1) < SPOT_SPREAD):
             continue
         palm = grasping.palm_rectangle(spot, yaw)
@@ -155,7 +157,7 @@ def _targets(robot: Robot, grip: Grasp, ranked: typing.Iterable, count: int) -> 
         if any(under_parked_hand(hand, ((spot[0], spot[1]), tuple(2 * half), 0.0), top) for hand in parked):
             continue  # a parked hand would come down on it
         targets.append(DropTarget(release=np.array([spot[0], spot[1], release_z]), yaw=float(yaw),
-                                  footprint=(spot, half + SPOT_GAP / 2, top)))
+                                  footprint=(spot, half + SPOT_GAP / 2, top), turned=bool(turned)))
         released = np.vstack([released, spot])
         if len(targets) == count:
             break

@@ -19,8 +19,8 @@ raised until the thread's next action: the holding hand of a bimanual subtask) a
 Arms are chosen at run time (:class:`ArmChooser`, given to each thread's :class:`bt_nodes.HandSlot` as its
 ``rank``): when a thread starts, each arm is asked whether its IK reaches the grasp (approach, grasp, lift)
 and, for a thread that drops the object, the carry and the release over the box; the able arms are taken
-the one whose drop goes lower into the box first (the bottom before what was dropped before), then the
-cheapest (joint travel, joint-limit margin), an arm that failed ``unreachable`` on the object after one that
+the one whose drop goes lower into the box first (the bottom before what was dropped before), then one
+whose wrist takes the least turn to its place there, then the cheapest (joint travel, joint-limit margin), an arm that failed ``unreachable`` on the object after one that
 has not. An arm that failed ``unreachable`` on an object :data:`UNREACHABLE_TRIES` times is not
 asked again for it until something has been dropped (the world changed); when no arm is left the thread
 fails at once with ``unreachable by either arm``.
@@ -261,8 +261,9 @@ class ArmChooser:
         costs = []
         for side in candidates:
             able = pick_and_drop(robot, side, obs, drops)
-            if able is not None:  # an arm that failed on it goes after one that has not; one that drops it lower first
-                costs.append((self.failed[obj, side], round(able.release_height, DROP_LEVEL), able.cost, side))
+            if able is not None:  # an arm that failed on it goes after one that has not; one that drops it lower,
+                # then one whose wrist takes the least turn there (the other arm, reaching across, may), first
+                costs.append((self.failed[obj, side], round(able.release_height, DROP_LEVEL), able.turned, able.cost, side))
         if not costs:
             return ArmChoice((), reasons.UNREACHABLE_BY_EITHER_ARM)
         return ArmChoice(tuple(side for *_, side in sorted(costs)))

@@ -43,6 +43,15 @@ def test_mirrored_default_scene_succeeds_with_the_left_arm():
     assert {e.hand for e in drops} == {"left"}
 
 
+def test_default_scene_is_done_by_the_arm_on_the_box_side_with_the_least_turn_of_its_wrist():
+    # the left arm reaches the box on the right too, with the wrist turned a quarter, at less joint travel:
+    # it took the soy milk, and the right arm then waited for it (28.7 simulated s instead of 19.6)
+    result = run_mission(load_scene(SCENE), load_demonstrations(DEMONSTRATIONS))
+    assert result.success, result.message
+    drops = [e for e in result.events if e.action.startswith("drop") and e.status == "success"]
+    assert {e.hand for e in drops} == {"right"}
+
+
 def test_an_object_only_the_left_arm_reaches_is_taken_by_the_left_arm():
     doc = {
         "box": {"centre": [0.42, 0.0], "inner_size": [0.2, 0.24], "height": 0.1},
