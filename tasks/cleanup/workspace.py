@@ -49,6 +49,8 @@ STEP = 0.05
 ARRIVED = 0.05
 #: Simulated seconds an arm sent out of the way has to get there.
 YIELD_TIME = 4.0
+#: How many routes to yield postures are remembered (each a few kB) before they are forgotten at once.
+YIELD_ROUTES_KEPT = 400
 #: Joint-space samples between an arm's posture now and the first posture it is sent to.
 BETWEEN = 4
 #: Grip-site positions (relative to the arm's shoulder, y mirrored for the left arm) tried, in this order, as
@@ -88,6 +90,7 @@ class Workspaces:
         self.geoms = {s: [g for g in range(model.ngeom) if model.geom_bodyid[g] in robot.world.arms[s].bodies] for s in SIDES}
         self.arms = {s: _Arm() for s in SIDES}
         self._stuck = {s: False for s in SIDES}
+        self._yield_routes: dict[bytes, list[np.ndarray] | None] = {}
 
     # -- postures --------------------------------------------------------------------------------
 
@@ -118,7 +121,7 @@ class Workspaces:
         blocked, outside the envelope: the skill fails at once) or cannot reach."""
         robot = self.robot
         obs = robot.look(obj)
-        if not obs.visible or robot.on_top_of(obj) or grasping.envelope(obs.size, robot.mass_of(obj)):
+        if not obs.visible or robot.on_top_of(obj) or grasping.envelope(obs.size, robot.mass_of(obj), obs.shape):
             return None
         plan = sim_skills.plan_lift(robot, obs)
         path = sim_skills.approach_path(robot, *robot.arms[side].commanded_pose(), plan, obs) + [(plan.lifted, plan.rot)]
@@ -233,7 +236,7 @@ class Workspaces:
             target = shoulder + mirror * offset
             way = clear_way(self.robot, pos, rot, target, top_down(yaw), grasping.PAD_TIP_BELOW_SITE, "") if over \
                 else [(target, top_down(yaw))]
-            route = self.route(side, way)
+            route = self._yield_route(side, way)
             if route is None or not self._apart(side, route[-1:], None, to, claim) \
                     or not self._apart(side, route, None, to, [self._now(to), self.robot.arms[to].q]):
                 continue
@@ -242,6 +245,17 @@ class Workspaces:
             self.arms[side].yield_since = self.robot.time
             return True
         return False
+
+    def _yield_route(self, side: str, way: list[tuple[np.ndarray, np.ndarray]]) -> list[np.ndarray] | None:
+        """:meth:`route` of ``way`` from the arm's commanded posture, remembered: a claim that waits asks for
+        a yield every :data:`tasks.cleanup.skills.RECHECK`, mostly of an arm that has not moved, along the
+        same ways."""
+        key = np.concatenate([self.robot.arms[side].q, *(np.concatenate([p, r.ravel()]) for p, r in way)]).tobytes()
+        if key not in self._yield_routes:
+            if len(self._yield_routes) >= YIELD_ROUTES_KEPT:
+                self._yield_routes.clear()
+            self._yield_routes[key] = self.route(side, way)
+        return self._yield_routes[key]
 
     # -- geometry --------------------------------------------------------------------------------
 
