@@ -102,11 +102,11 @@ def palm_rectangle(position: np.ndarray, grip_yaw: float) -> tuple[tuple[float, 
     return (float(position[0]), float(position[1])), (PALM_WIDTH, PALM_LENGTH), grip_yaw  # long across grip_yaw
 
 
-def envelope(size: np.ndarray, mass: float) -> str:
+def envelope(size: np.ndarray, mass: float, shape: str = "box") -> str:
     """The reason an object is outside the grasp envelope (``too heavy``, ``too wide``, ``too thin``), or ''."""
     if mass > MAX_PAYLOAD:
         return reasons.TOO_HEAVY
-    if not grip_directions(size, 0.0):
+    if not grip_directions(size, 0.0, shape):
         return reasons.TOO_WIDE
     if size[2] < MIN_HEIGHT:
         return reasons.TOO_THIN

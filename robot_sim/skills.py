@@ -371,7 +371,7 @@ class Lift(Skill):
         if above:
             self._fail(blocked(above[0]))
             return
-        outside = grasping.envelope(obs.size, self.robot.mass_of(self.object))
+        outside = grasping.envelope(obs.size, self.robot.mass_of(self.object), obs.shape)
         if outside:
             self._fail(outside)
             return

@@ -10,6 +10,7 @@ import typing
 import networkx as nx
 import numpy as np
 
+from robot_sim import grasp as grasping
 from robot_sim import skills as sim_skills
 from robot_sim.perception import Observation
 from robot_sim.reach import Reach, reach
@@ -87,6 +88,8 @@ def pick_and_drop(robot: Robot, side: str, obs: Observation, drops: bool = True,
     :func:`robot_sim.skills.fixture_in_the_way`) and, when it ``drops``, carry it on to the first
     place in the box it reaches (:func:`tasks.cleanup.drop.plan_drop`), starting from posture ``q0`` (default:
     its commanded posture); the reach of the whole, None when it cannot."""
+    if grasping.envelope(obs.size, robot.mass_of(obs.name), obs.shape):
+        return None  # too heavy, too wide or too thin as it is seen (a box leaning on another is wider)
     arm = robot.arms[side]
     q = arm.q if q0 is None else q0
     plan = sim_skills.plan_lift(robot, obs)

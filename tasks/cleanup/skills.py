@@ -256,7 +256,7 @@ class ArmChooser:
         if not candidates:
             return ArmChoice((), reasons.UNREACHABLE_BY_EITHER_ARM)
         obs = robot.look(obj)
-        if not obs.visible or robot.on_top_of(obj) or grasping.envelope(obs.size, robot.mass_of(obj)):
+        if not obs.visible or robot.on_top_of(obj) or grasping.envelope(obs.size, robot.mass_of(obj), obs.shape):
             return ArmChoice(tuple(candidates))  # the lift itself says why it cannot start
         costs = []
         for side in candidates:

@@ -156,3 +156,22 @@ def test_a_layout_no_arm_can_clear_is_drawn_again(monkeypatch):
     rs = random_scene(5, objects=3)
     assert len(asked) >= 2 and len(rs.scene.objects) == 3
     assert scene_to_dict(rs.scene) != before
+
+
+def test_an_object_seen_outside_the_envelope_is_one_no_arm_clears_not_an_error():
+    # seed 203024620 (8 objects): a layout where the yogurt settled leaning on a neighbour, seen as the 26 x
+    # 17 cm box round it (too wide for the gripper): asked whether an arm can clear it away, the generator's
+    # check planned its grasp and raised AssertionError. Now no arm can (the layout is drawn again).
+    from robot_sim.perception import Observation
+    from robot_sim.robot import Robot
+    from tasks.cleanup.doable import pick_and_drop
+
+    rs = random_scene(203024620, objects=8)
+    assert len(rs.scene.objects) == 8
+    robot = Robot(cleanup_world(rs.scene))
+    seen = robot.look(rs.scene.objects[0].name)
+    assert seen.visible
+    wide = Observation(seen.name, 1.0, True, seen.position, seen.yaw, np.array([0.26, 0.17, 0.23]), "box", seen.rotation, 0.6)
+    assert grasp.envelope(wide.size, robot.mass_of(wide.name), wide.shape) == "too wide"
+    assert all(pick_and_drop(robot, side, wide) is None for side in ("left", "right"))
+    assert any(pick_and_drop(robot, side, seen) is not None for side in ("left", "right"))
