@@ -3,8 +3,9 @@
 The box is the clean-up task's fixture (:mod:`tasks.cleanup.arena`); choosing where in it an object goes is
 the task's business, so it lives here, and the robot's task-neutral :class:`robot_sim.place.Place` does the
 carry, the release, the re-aims and the recovery. :func:`drop_targets` ranks the places in the box
-(lowest first, then nearest the corner the arm reaches best, keeping off footprints promised to another
-drop), :func:`plan_drop` takes the first one the arm reaches, and :class:`Drop` is a ``Place`` whose
+(those that leave room for what is still on the table first; lowest first, then the lesser turn of the
+wrist, then nearest the corner the arm reaches best; keeping off footprints promised to another drop),
+:func:`plan_drop` takes the first one the arm reaches, and :class:`Drop` is a ``Place`` whose
 candidates are those places and which succeeds only when the object rests in the box
 (:func:`tasks.cleanup.arena.in_box`), recording where it lies (``Robot.placed``: the piles that later drops
 may go on).
@@ -77,7 +78,8 @@ def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DRO
     lesser turn, then nearer
     to the box's corner closest to the shoulder of ``hand`` (None: to the robot), so that the box fills
     from the corner the arm reaches best. No place puts the object under a parked hand
-    (:func:`robot_sim.reach.under_parked_hand`): an arm going home would knock it.
+    (:func:`robot_sim.reach.under_parked_hand`): an arm going home would knock it. The places that leave
+    room for every object still on the table come first (:func:`_leaving_room`).
     """
     size = np.array(grip.size[:2])
     if grip.shape == "cylinder":  # any yaw holds it: the palm may lie either way across the box
@@ -129,8 +131,9 @@ def _leaving_room(robot: Robot, name: str, targets: list[DropTarget]) -> list[Dr
 
 
 def _targets(robot: Robot, grip: Grasp, ranked: typing.Iterable, count: int) -> list[DropTarget]:
-    """Of the ``ranked`` spots (centre, floor, gripper yaw, half extents, quarter turn; best first), up to ``count`` places at least :data:`SPOT_SPREAD` apart where
-    the hand clears what lies beside them and no parked hand comes down (see :func:`drop_targets`)."""
+    """Of the ``ranked`` spots (centre, floor, gripper yaw, half extents, quarter turn; best first), up to
+    ``count`` places at least :data:`SPOT_SPREAD` apart where the hand clears what lies beside them and no
+    parked hand comes down (see :func:`drop_targets`)."""
     box, table = robot.world.scene.box, robot.world.scene.table
     # the palm, long across the grip, reaches over what lies in the box beside the spot: it must clear it
     tops = [((pc[0], pc[1]), (2 * ph[0], 2 * ph[1]), 0.0, top) for pc, ph, top in robot.placed]
