@@ -15,7 +15,7 @@ from robot_sim import skills as sim_skills
 from robot_sim.perception import Observation
 from robot_sim.reach import Reach, reach
 from robot_sim.robot import Grasp, Robot
-from tasks.cleanup.drop import plan_drop
+from tasks.cleanup.drop import box_floor, plan_drop
 from ttm.errors import InputError
 from ttm.structure import TaskStructure
 
@@ -106,5 +106,4 @@ def pick_and_drop(robot: Robot, side: str, obs: Observation, drops: bool = True,
     if planned is None:
         return None
     target, _, carry = planned
-    bottom = robot.world.scene.table.height + robot.world.scene.box.wall
-    return Clearing(side, True, pick.cost + carry.cost, carry.q, float(target.release[2] - grip.depth - bottom), target.turned)
+    return Clearing(side, True, pick.cost + carry.cost, carry.q, float(target.release[2] - grip.depth - box_floor(robot)), target.turned)

@@ -63,6 +63,11 @@ class DropTarget(PlaceTarget):
     turned: bool = False
 
 
+def box_floor(robot: Robot) -> float:
+    """The height (m) of the box's inner bottom, the floor of the first drops."""
+    return robot.world.scene.table.height + robot.world.scene.box.wall
+
+
 def drop_targets(robot: Robot, grip: Grasp, gripper_yaw: float, count: int = DROP_CANDIDATES,
                  taken: typing.Sequence[Footprint] = (), hand: str | None = None) -> list[DropTarget]:
     """The best places to release a held object in the box, best first, at least :data:`SPOT_SPREAD` apart,
@@ -172,7 +177,7 @@ def _spots(robot: Robot, half: np.ndarray, yaw: float, base: np.ndarray, taken: 
     ``taken``: their centres, the floor each lies on (the box bottom or what was dropped there) and its
     distance to the box's corner nearest ``base`` (see :func:`drop_targets`), as arrays. Where the margins
     leave no room, the spots on the box's middle lines, unless it ``must_fit`` (then none)."""
-    box, table = robot.world.scene.box, robot.world.scene.table
+    box = robot.world.scene.box
     centre = np.asarray(box.centre)
     # the open pads go down beside the object's sides across the closing direction, and not beside the others
     along_y = abs(math.cos(yaw)) >= abs(math.sin(yaw))  # the fingers close along y (top_down: the yawed y axis)
@@ -192,7 +197,7 @@ def _spots(robot: Robot, half: np.ndarray, yaw: float, base: np.ndarray, taken: 
         free &= ~np.all(np.abs(grid - tc) < half + SPOT_GAP / 2 + th, axis=1)
     grid = grid[free]
     # per pile: whether each spot lies on it, the area bearing it there, and its top
-    floor0 = table.height + box.wall
+    floor0 = box_floor(robot)
     piles = [(pc, ph, _bearing(robot, i, ph), top) for i, (pc, ph, top) in enumerate(robot.placed)]
     on = np.array([_overlap(pc, ph, grid, half) > 0 for pc, ph, _, _ in piles], bool).reshape(len(piles), len(grid))
     borne = np.array([_overlap(pc, bh, grid, half) for pc, _, bh, _ in piles]).reshape(len(piles), len(grid))

@@ -20,8 +20,8 @@ Arms are chosen at run time (:class:`ArmChooser`, given to each thread's :class:
 ``rank``): when a thread starts, each arm is asked whether its IK reaches the grasp (approach, grasp, lift)
 and, for a thread that drops the object, the carry and the release over the box; the able arms are taken
 the one whose drop goes lower into the box first (the bottom before what was dropped before), then one
-whose wrist takes the least turn to its place there, then the cheapest (joint travel, joint-limit margin), an arm that failed ``unreachable`` on the object after one that
-has not. An arm that failed ``unreachable`` on an object :data:`UNREACHABLE_TRIES` times is not
+whose wrist takes the least turn to its place there, then the cheapest (joint travel, joint-limit margin),
+an arm that failed ``unreachable`` on the object after one that has not. An arm that failed ``unreachable`` on an object :data:`UNREACHABLE_TRIES` times is not
 asked again for it until something has been dropped (the world changed); when no arm is left the thread
 fails at once with ``unreachable by either arm``.
 """
