@@ -137,6 +137,20 @@ class AcquireHand(py_trees.behaviour.Behaviour):
         return Status.RUNNING
 
 
+def switch_hand(table: py_trees.blackboard.Client, slot: HandSlot, arm: str) -> bool:
+    """Move the slot to ``arm`` (a hand-over: the thread goes on with the other arm) when ``arm`` is free,
+    giving back the arm it held; False, changing nothing, while ``arm`` is held by another slot."""
+    holders = _holders(table, slot.arms)
+    if holders.get(arm) not in (None, slot.label):
+        return False
+    if slot.side is not None and holders.get(slot.side) == slot.label:
+        holders[slot.side] = None
+    holders[arm] = slot.label
+    table.set("holders", holders)
+    slot.side = arm
+    return True
+
+
 def release_hand(table: py_trees.blackboard.Client, slot: HandSlot) -> None:
     """Give the slot's arm back (when the slot still holds it) and empty the slot; a thread's ``terminate``
     calls it on any outcome (done, failed or halted)."""

@@ -61,8 +61,7 @@ def carry_path(robot: Robot, start: np.ndarray, end: np.ndarray, depth: float, e
     z = max(end[2], float(tops.max()))
     above_end = np.array([end[0], end[1], z])
     path = []
-    line = start[2] + np.linspace(0.0, 1.0, CARRY_SAMPLES) * (z - start[2])
-    if z > start[2] + 1e-3 and not np.all(line >= tops):
+    if z > start[2] + 1e-3 and not _above(start[2], z, tops):
         path.append(np.array([start[0], start[1], z]))
     path.append(above_end)
     if z > end[2] + 1e-3:
@@ -77,6 +76,20 @@ def rise_clear(robot: Robot, start: np.ndarray, depth: float) -> float:
     around = ((float(start[0]), float(start[1])), (2 * CARRY_CORRIDOR, 2 * CARRY_CORRIDOR), 0.0)
     top = max(robot.obstacle_top(start, radius=CARRY_CORRIDOR), fixture_top_under(robot, around))
     return top + grasping.LIFT_CLEARANCE + depth
+
+
+def _above(z0: float, z1: float, tops: np.ndarray) -> bool:
+    """Whether a straight line from height ``z0`` to ``z1`` stays above ``tops`` (at evenly spread samples)."""
+    return bool(np.all(z0 + np.linspace(0.0, 1.0, len(tops)) * (z1 - z0) >= tops))
+
+
+def straight_height(robot: Robot, start: np.ndarray, end: np.ndarray, depth: float, exclude: str) -> float:
+    """The least grip-site height, at least ``end``'s, of a point above ``end`` that a straight line from
+    ``start`` reaches with what hangs ``depth`` below the grip site clear of what lies near the way all
+    along (:func:`clear_height`'s obstacles, by the same clearance)."""
+    tops = _obstacle_tops(robot, start, end, exclude) + grasping.LIFT_CLEARANCE + depth
+    f = np.linspace(0.0, 1.0, len(tops))[1:]
+    return float(max(end[2], *(start[2] + (tops[1:] - start[2]) / f)))
 
 
 #: A via-point of a move: grip-site position and the hand's rotation there.

@@ -23,9 +23,9 @@ import numpy as np
 
 from robot_sim import grasp as grasping
 from robot_sim import ik
-from robot_sim.carry import Pose, carry_path, fixture_top_under, turn_above_rise
+from robot_sim.carry import Pose, carry_path, fixture_top_under, straight_height, turn_above_rise
 from robot_sim.perception import Observation
-from robot_sim.reach import reach
+from robot_sim.reach import Reach, reach
 from robot_sim.reasons import (  # noqa: F401  (the vocabulary, re-exported for skill users)
     CANCELLED,
     MISSED_BOX,
@@ -299,6 +299,39 @@ def approach_path(robot: Robot, start: np.ndarray, start_rot: np.ndarray, plan: 
     return turn_above_rise(robot, start, start_rot, path[1:] + [plan.grasp], plan.rot, grasping.PAD_TIP_BELOW_SITE)
 
 
+@dataclasses.dataclass(frozen=True)
+class LiftPath:
+    """The via-points of a lift (approach, grasp, lift: position and rotation each), their reach, and whether
+    they go by way of the ready posture first (:func:`lift_path`)."""
+
+    poses: list[Pose]
+    reach: Reach
+    detour: bool = False
+
+
+def lift_path(robot: Robot, side: str, plan: grasping.GraspPlan, obs: Observation, q0: np.ndarray | None = None) -> LiftPath | None:
+    """The lift by ``side`` with grasp ``plan`` of the object seen as ``obs``, from posture ``q0`` (default:
+    the commanded one): the approach (:func:`approach_path`), the grasp and the lift; None when the IK does
+    not reach them.
+
+    An arm left beside the torso (parked, or sent out of the other arm's way) may find no posture for the
+    first via-points from where it is, though it reaches the object: then it goes by way of its ready
+    posture's grip-site position first, in a straight line, raised as high as that line needs to clear what
+    lies near it (:func:`robot_sim.carry.straight_height`), and on from there."""
+    arm = robot.arms[side]
+    q = arm.q if q0 is None else q0
+    start, rot = arm.pose_of(q)
+    path = approach_path(robot, start, rot, plan, obs) + [(plan.lifted, plan.rot)]
+    answer = reach(robot.model, arm.scratch, arm.arm, path, q)
+    if answer.reachable:
+        return LiftPath(path, answer)
+    ready, ready_rot = arm.pose_of(arm.arm.rest)
+    ready[2] = straight_height(robot, start, ready, grasping.PAD_TIP_BELOW_SITE, "")  # the object too is on the way
+    path = [(ready, ready_rot)] + approach_path(robot, ready, ready_rot, plan, obs) + [(plan.lifted, plan.rot)]
+    answer = reach(robot.model, arm.scratch, arm.arm, path, q)
+    return LiftPath(path, answer, detour=True) if answer.reachable else None
+
+
 def approach_radius(obs: Observation) -> float:
     """How far (m) from the centre of the object seen as ``obs`` the open hand may reach over it: half its
     diagonal and half the palm's length."""
@@ -344,6 +377,21 @@ def fixture_in_the_way(robot: Robot, obs: Observation, plan: grasping.GraspPlan)
     return gripped_height(obs, z) < MIN_GRIP
 
 
+def held_off_by(robot: Robot, obs: Observation, plan: grasping.GraspPlan) -> str:
+    """Why grasp ``plan`` (:func:`plan_lift`) cannot grip the object seen as ``obs`` ('' when it can): the
+    palm, raised clear of what lies under it, leaves the pads less than :data:`MIN_GRIP` of the object (of a
+    thin object, less than half its height: its own grasp covers no more). A neighbour that holds the hand up
+    may be cleared away first (``blocked: X beside``, a wait); the fixture never moves (``unreachable``)."""
+    if gripped_height(obs, plan.grasp[2]) >= min(MIN_GRIP, float(obs.size[2]) / 2):
+        return ""
+    palm, pads = hand_rectangles(plan)
+    rects = [palm, *pads]
+    z, name = max((robot.highest_under(r, exclude=obs.name) for r in rects), key=lambda t: t[0])
+    if name is not None and z > max(fixture_top_under(robot, r) for r in rects):
+        return beside(name)
+    return UNREACHABLE
+
+
 class Lift(Skill):
     """Locate an object (looking for up to :data:`LOOK_TIME`), check nothing lies on it, grasp it from above
     by friction and lift it.
@@ -383,7 +431,7 @@ class Lift(Skill):
             self._fail(NO_FREE_HAND)
             return
         self.plan = plan_lift(self.robot, obs)
-        held_off = self._held_off(obs)
+        held_off = held_off_by(self.robot, obs, self.plan)
         if held_off:
             self._fail(held_off)
             return
@@ -393,29 +441,14 @@ class Lift(Skill):
                           tuple(float(v) for v in obs.size), obs.shape, float(obs.yaw - self.plan.yaw), self.plan.width)
         for hand in hands:
             self.hand = hand
-            path = approach_path(self.robot, *self.robot.arms[hand].commanded_pose(), self.plan, obs)
-            if self._reachable(*path, (self.lifted, self.rot)):
+            planned = lift_path(self.robot, hand, self.plan, obs)
+            if planned is not None:
                 break
         else:
             self._fail(UNREACHABLE)
             return
         self.robot.arms[self.hand].set_opening(self.width + OPEN_MARGIN)
-        self._go("approach", path, "grip", last_speed=SPEED_LOWER, last_z_tolerance=GRASP_Z_TOLERANCE)
-
-    def _held_off(self, obs: Observation) -> str:
-        """Why the planned grasp cannot grip the object seen as ``obs`` ('' when it can): the palm, raised
-        clear of what lies under it, leaves the pads less than :data:`MIN_GRIP` of the object (of a thin
-        object, less than half its height: its own grasp covers no more). A neighbour
-        that holds the hand up may be cleared away first (``blocked: X beside``, a wait); the fixture never
-        moves (``unreachable``)."""
-        if gripped_height(obs, self.plan.grasp[2]) >= min(MIN_GRIP, float(obs.size[2]) / 2):
-            return ""
-        palm, pads = hand_rectangles(self.plan)
-        rects = [palm, *pads]
-        z, name = max((self.robot.highest_under(r, exclude=self.object) for r in rects), key=lambda t: t[0])
-        if name is not None and z > max(fixture_top_under(self.robot, r) for r in rects):
-            return beside(name)
-        return UNREACHABLE
+        self._go("approach", planned.poses[:-1], "grip", last_speed=SPEED_LOWER, last_z_tolerance=GRASP_Z_TOLERANCE)
 
     def _grip(self) -> None:
         self.robot.arms[self.hand].set_opening(0.0, speed=CLOSE_SPEED)

@@ -13,7 +13,7 @@ import numpy as np
 from robot_sim import grasp as grasping
 from robot_sim import skills as sim_skills
 from robot_sim.perception import Observation
-from robot_sim.reach import Reach, reach
+from robot_sim.reach import Reach
 from robot_sim.robot import Grasp, Robot
 from tasks.cleanup.drop import box_floor, plan_drop
 from ttm.errors import InputError
@@ -75,11 +75,13 @@ def doable(structure: TaskStructure, scene_objects: typing.Collection[str], skip
 @dataclasses.dataclass(frozen=True)
 class Clearing(Reach):
     """The reach of a lift and the drop after it (the cost adds up both), how high (m) above the box's
-    bottom the drop lets the object go (0 for a lift alone): onto what was dropped before, higher; and
-    whether the wrist takes the quarter turn to its place in the box instead of the least one."""
+    bottom the drop lets the object go (0 for a lift alone): onto what was dropped before, higher; whether
+    the wrist takes the quarter turn to its place in the box instead of the least one; and whether the lift
+    goes by way of the ready posture (:class:`robot_sim.skills.LiftPath`)."""
 
     release_height: float = 0.0
     turned: bool = False
+    detour: bool = False
 
 
 def pick_and_drop(robot: Robot, side: str, obs: Observation, drops: bool = True, q0: np.ndarray | None = None) -> Clearing | None:
@@ -90,20 +92,19 @@ def pick_and_drop(robot: Robot, side: str, obs: Observation, drops: bool = True,
     its commanded posture); the reach of the whole, None when it cannot."""
     if grasping.envelope(obs.size, robot.mass_of(obs.name), obs.shape):
         return None  # too heavy, too wide or too thin as it is seen (a box leaning on another is wider)
-    arm = robot.arms[side]
-    q = arm.q if q0 is None else q0
     plan = sim_skills.plan_lift(robot, obs)
     if sim_skills.fixture_in_the_way(robot, obs, plan):
         return None  # the palm or the pads would land on the box: no arm grasps it there
-    path = sim_skills.approach_path(robot, *arm.pose_of(q), plan, obs) + [(plan.lifted, plan.rot)]
-    pick = reach(robot.model, arm.scratch, arm.arm, path, q)
-    if not pick.reachable:
+    lift = sim_skills.lift_path(robot, side, plan, obs, q0)
+    if lift is None:
         return None
+    pick = lift.reach
     if not drops:
-        return Clearing(side, True, pick.cost, pick.q)
+        return Clearing(side, True, pick.cost, pick.q, detour=lift.detour)
     grip = Grasp(obs.name, plan.depth, plan.height, plan.grasp, tuple(obs.size), obs.shape, float(obs.yaw - plan.yaw), plan.width)
     planned = plan_drop(robot, side, pick.q, plan.lifted, grip, plan.yaw)
     if planned is None:
         return None
     target, _, carry = planned
-    return Clearing(side, True, pick.cost + carry.cost, carry.q, float(target.release[2] - grip.depth - box_floor(robot)), target.turned)
+    return Clearing(side, True, pick.cost + carry.cost, carry.q, float(target.release[2] - grip.depth - box_floor(robot)), target.turned,
+                    lift.detour)

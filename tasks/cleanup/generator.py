@@ -19,8 +19,9 @@
   the 25 cm palm, clear of the rim, would leave the pads less than 1 cm of it:
   :func:`robot_sim.skills.fixture_in_the_way`), and object sets that need a larger box than one arm
   reaches over;
-* demonstrations that show random admissible orders (what lies on top first, and what hides an object
-  from the head camera before it: the robot has to clear the view before it can take a hidden object),
+* demonstrations that show random admissible orders (what lies on top first, what hides an object from
+  the head camera before it: the robot has to clear the view before it can take a hidden object; and a
+  neighbour so close and tall that the palm, clear of its top, leaves the pads too little of a low object),
   with the hands of the person chosen at random: the model abstracts them away.
 
 The same seed gives the same scene and demonstrations. Nothing here knows how the robot's skills work
@@ -42,7 +43,7 @@ from robot_sim import grasp as grasping
 from robot_sim.control import top_down
 from robot_sim.reach import ReachModel
 from robot_sim.scene import Box, Scene, SceneObject, Table, scene_to_dict, validate, SceneError
-from tasks.cleanup.scene_checks import clearable, occlusion
+from tasks.cleanup.scene_checks import clearing, occlusion
 from ttm.demonstration import Demonstration, Segment
 
 #: Objects drawn when none is asked for.
@@ -125,12 +126,14 @@ def random_scene(seed: int, objects: int | None = None) -> RandomScene:
             continue
         scene, stacks = built
         scene = Scene(objects=scene.objects, table=scene.table, box=scene.box, source=f"random scene {seed}")
-        if not clearable(scene):
+        beside = clearing(scene)
+        if beside is None:
             continue  # an object that no arm both lifts and drops into the box (as the mission asks it)
         seen = occlusion(scene)
         if seen is not None:  # else an object is hidden by the box, not by objects the robot can clear
             occluded, hidden_by = seen
-            return RandomScene(seed, scene, _demonstrations(rng, scene, hidden_by), stacks, occluded)
+            first = {n: hidden_by.get(n, set()) | beside[n] for n in scene.names}
+            return RandomScene(seed, scene, _demonstrations(rng, scene, first), stacks, occluded)
     raise ValueError(f"random scene {seed}: no layout of {n} objects found")
 
 
@@ -420,10 +423,10 @@ def _within_span(side: str, centre: tuple[float, float]) -> bool:
     return X_BAND[0] <= centre[0] <= X_BAND[1] and across <= ACROSS and math.hypot(centre[0] - sx, centre[1] - sy) <= ARM_SPAN
 
 
-def _demonstrations(rng: random.Random, scene: Scene, hidden_by: dict[str, set[str]]) -> tuple[Demonstration, ...]:
+def _demonstrations(rng: random.Random, scene: Scene, after: dict[str, set[str]]) -> tuple[Demonstration, ...]:
     """Demonstrations in random admissible orders: an object only after everything lying on it and
-    everything that hides it from the head camera (``hidden_by``)."""
-    first = {n: set(hidden_by.get(n, ())) for n in scene.names}
+    everything ``after`` names for it (what hides it from the head camera, what keeps the hand off it)."""
+    first = {n: set(after.get(n, ())) for n in scene.names}
     for o in scene.objects:
         if o.on is not None:
             first[o.on].add(o.name)

@@ -1,5 +1,5 @@
 """What the scene generator (:mod:`tasks.cleanup.generator`) asks of a drawn scene once its world is built and
-settled: whether an arm can clear every object away (:func:`clearable`), and which objects the head camera
+settled: whether an arm can clear every object away, and which neighbours first (:func:`clearing`), and which objects the head camera
 does not see and what hides each (:func:`occlusion`)."""
 
 from __future__ import annotations
@@ -9,16 +9,20 @@ import typing
 from robot_sim.scene import Scene
 
 
-def clearable(scene: Scene) -> bool:
+def clearing(scene: Scene) -> dict[str, set[str]] | None:
     """Whether, for every object, an arm can lift it and drop it into the (empty) box from its start posture,
     as arm choice asks it in the mission (:func:`tasks.cleanup.doable.pick_and_drop`, on the settled world,
     with the objects stacked on it taken away first and its pose known even where the head camera does not
-    see it yet). The generator's placement tests (:meth:`tasks.cleanup.generator._Layout._reachable`) are quick
+    see it yet): None when not; else, for every object, the neighbours that keep the hand off its grasp
+    (:func:`robot_sim.skills.held_off_by`: ``blocked: X beside``), which have to be cleared away before it.
+    The generator's placement tests (:meth:`tasks.cleanup.generator._Layout._reachable`) are quick
     pre-filters that keep the search fast; this is the answer."""
     import mujoco
 
+    from robot_sim import skills
     from robot_sim.arm import SIDES
     from robot_sim.perception import HeadCamera
+    from robot_sim.reasons import beside
     from robot_sim.robot import Robot
     from tasks.cleanup.arena import cleanup_world
     from tasks.cleanup.doable import pick_and_drop
@@ -33,16 +37,29 @@ def clearable(scene: Scene) -> bool:
         while support is not None:
             above[support].append(o.name)
             support = scene.object(support).on
+
+    def away(names: typing.Iterable[str]) -> None:
+        data.qpos[:] = settled
+        for other in names:
+            data.qpos[model.jnt_qposadr[model.body_jntadr[world.body(other)]] + 2] -= 5.0  # below the floor
+        mujoco.mj_forward(model, data)
+
+    first: dict[str, set[str]] = {}
     try:
         for name in scene.names:
-            data.qpos[:] = settled
-            for other in above[name]:
-                data.qpos[model.jnt_qposadr[model.body_jntadr[world.body(other)]] + 2] -= 5.0  # below the floor
-            mujoco.mj_forward(model, data)
+            away(above[name])
             obs = robot.look(name)
             if not any(pick_and_drop(robot, side, obs) is not None for side in SIDES):
-                return False
-        return True
+                return None
+            first[name] = set()
+            while True:  # every neighbour in the way, the highest first
+                why = skills.held_off_by(robot, obs, skills.plan_lift(robot, obs))
+                other = next((o for o in scene.names if why == beside(o)), None)
+                if other is None or other in first[name]:
+                    break
+                first[name].add(other)
+                away([*above[name], *first[name]])
+        return first
     finally:
         data.qpos[:] = settled
         mujoco.mj_forward(model, data)

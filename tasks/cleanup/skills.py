@@ -19,7 +19,8 @@ raised until the thread's next action: the holding hand of a bimanual subtask) a
 Arms are chosen at run time (:class:`ArmChooser`, given to each thread's :class:`bt_nodes.HandSlot` as its
 ``rank``): when a thread starts, each arm is asked whether its IK reaches the grasp (approach, grasp, lift)
 and, for a thread that drops the object, the carry and the release over the box; the able arms are taken
-the one whose drop goes lower into the box first (the bottom before what was dropped before), then one
+an arm whose lift goes there directly before one that has to go by way of its ready posture first, then
+the one whose drop goes lower into the box (the bottom before what was dropped before), then one
 whose wrist takes the least turn to its place there, then the cheapest (joint travel, joint-limit margin),
 an arm that failed ``unreachable`` on the object after one that has not. An arm that failed ``unreachable`` on an object :data:`UNREACHABLE_TRIES` times is not
 asked again for it until something has been dropped (the world changed); when no arm is left the thread
@@ -37,12 +38,14 @@ import py_trees
 from py_trees.common import Status
 
 from bt_nodes import ArmChoice, HandSlot, TreeBuildError
+from bt_nodes.hands import hand_table, switch_hand
 from robot_sim import grasp as grasping
 from robot_sim import reasons
 from robot_sim import skills as sim_skills
 from robot_sim.robot import Robot
 from tasks.cleanup.doable import pick_and_drop
 from tasks.cleanup.drop import Drop, Footprint
+from tasks.cleanup.handover import HandOver, Relay, plan_relay
 from tasks.cleanup.workspace import Workspaces
 from ttm.action import Action
 
@@ -113,19 +116,39 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
         self.chooser, self.workspaces, self.drops = chooser, workspaces, drops
         self.skill: sim_skills.Skill | None = None
         self._plan: tuple | None = None
+        self._table = None  # the hand table, for a hand-over
 
     def initialise(self) -> None:
         self.skill, self._plan, self._unplanned, self._next_check, self._waiting = None, None, False, -math.inf, None
         self._stuck_since: float | None = None
+        self._claimed = self.side  # the arm whose claim this is (a hand-over goes on with the other arm)
         self.feedback_message = f"{self.name}: starting"
         if self.workspaces is None or self.side is None:
             self.skill = self._make()
 
     def _make(self) -> sim_skills.Skill:
-        """The skill; a drop keeps off the place in the box that the other arm's pending drop reserved."""
-        if self.make is Drop and self.workspaces is not None and self.side is not None:
-            return Drop(self.robot, self.obj, self.side, taken=self.workspaces.taken(self.side))
+        """The skill; a drop keeps off the place in the box that the other arm's pending drop reserved, and
+        hands the object over when arm choice planned a relay for it."""
+        taken = self.workspaces.taken(self.side) if self.workspaces is not None and self.side is not None else []
+        relay = self._relay()
+        if relay is not None:
+            return HandOver(self.robot, relay, taken, take=self._take)
+        if self.make is Drop and self.side is not None:
+            return Drop(self.robot, self.obj, self.side, taken=taken)
         return self.make(self.robot, self.obj, self.side)
+
+    def _relay(self) -> Relay | None:
+        """The hand-over arm choice planned for this thread's drop (None for a lift, or without one)."""
+        if self.make is not Drop or self.chooser is None or self.side is None:
+            return None
+        relay = self.chooser.relays.get(self.obj)
+        return relay if relay is not None and relay.giver == self.side else None
+
+    def _take(self) -> bool:
+        """Let the thread go on with the other arm (the hand table's say), once the object lies at the relay."""
+        if self._table is None:
+            self._table = hand_table(self)
+        return switch_hand(self._table, self.hand, self.skill.relay.taker)
 
     @property
     def side(self) -> str | None:
@@ -203,12 +226,14 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
         """(postures of the skill, of the drop that follows, the object moving with the hand, the place in the
         box that drop aims at)."""
         robot = self.robot
+        relay = self.chooser.relays.get(self.obj) if self.chooser is not None else None
+        relay = relay.target if relay is not None and relay.giver == side else None
         if self.make is Drop:
             grip = robot.held.get(side)
             if grip is None or grip.object != self.obj:
                 return [], [], None, None  # it fails ``not held`` without moving
             pos, rot = robot.arms[side].commanded_pose()
-            route = ws.drop_route(side, robot.arms[side].q.copy(), pos, grip, math.atan2(-rot[0, 1], rot[1, 1]))
+            route = ws.drop_route(side, robot.arms[side].q.copy(), pos, grip, math.atan2(-rot[0, 1], rot[1, 1]), relay)
             # no drop place reached: the skill puts the object back where its lift took it from
             return (route[0] if route is not None else ws.arms[side].route[::-1]), [], self.obj, None
         planned = ws.lift_route(side, self.obj)
@@ -216,19 +241,22 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
             self._unplanned = True
             return [], [], None, None
         postures, lifted, grip, yaw = planned
-        drop = ws.drop_route(side, postures[-1], lifted, grip, yaw) if self.drops() else None
+        drop = ws.drop_route(side, postures[-1], lifted, grip, yaw, relay) if self.drops() else None
         pending, spot = drop if drop is not None else ([], None)
         return postures, pending, None, spot
 
     def terminate(self, new_status: Status) -> None:
-        if self.workspaces is not None and self.side is not None and self._plan is not None:
-            self.workspaces.ended(self.side)
+        if self.workspaces is not None and self._claimed is not None and self._plan is not None:
+            self.workspaces.ended(self._claimed)
         if self.skill is None:
             return
         if new_status == Status.INVALID:
             self.skill.cancel()
         if self.chooser is not None:
             self.chooser.ended(self.obj, self.skill)
+        if isinstance(self.skill, HandOver):  # what each arm did: the put-down, the lift and the drop
+            for phase, part, ended in self.skill.done[:-1]:
+                self.events.append(SkillEvent(f"{phase} {self.obj}", self.obj, part.hand, part.status.value, part.reason, ended))
         self.events.append(
             SkillEvent(self.name, self.obj, self.skill.hand, self.skill.status.value, self.skill.reason, self.robot.time)
         )
@@ -245,6 +273,7 @@ class ArmChooser:
     def __init__(self, robot: Robot):
         self.robot = robot
         self.failed: collections.Counter[tuple[str, str]] = collections.Counter()  # (object, arm) -> failures ``unreachable``
+        self.relays: dict[str, Relay] = {}  # object -> the hand-over planned for the thread that lifts it
 
     def ranking(self, obj: str, drops: bool) -> typing.Callable[[typing.Sequence[str]], ArmChoice]:
         """The ``rank`` of a thread that lifts ``obj`` (and drops it into the box when ``drops``)."""
@@ -261,9 +290,17 @@ class ArmChooser:
         costs = []
         for side in candidates:
             able = pick_and_drop(robot, side, obs, drops)
-            if able is not None:  # an arm that failed on it goes after one that has not; one that drops it lower,
-                # then one whose wrist takes the least turn there (the other arm, reaching across, may), first
-                costs.append((self.failed[obj, side], round(able.release_height, DROP_LEVEL), able.turned, able.cost, side))
+            if able is not None:  # an arm that failed on it goes after one that has not, one that goes by way of
+                # its ready posture after one that goes there directly; one that drops it lower, then one whose
+                # wrist takes the least turn there (the other arm, reaching across, may), first
+                costs.append((self.failed[obj, side], able.detour, round(able.release_height, DROP_LEVEL), able.turned, able.cost, side))
+        self.relays.pop(obj, None)
+        if not costs and drops:
+            for side in candidates:  # one arm lifts it, the other drops it: a hand-over
+                relay = plan_relay(robot, obs, side)
+                if relay is not None:
+                    self.relays[obj] = relay
+                    return ArmChoice((side,))
         if not costs:
             return ArmChoice((), reasons.UNREACHABLE_BY_EITHER_ARM)
         return ArmChoice(tuple(side for *_, side in sorted(costs)))
@@ -276,7 +313,7 @@ class ArmChooser:
         """Count an arm that could not reach ``obj``; forget all of that once something was dropped."""
         if skill.reason == reasons.UNREACHABLE and skill.hand is not None:
             self.unreachable(obj, skill.hand)
-        elif isinstance(skill, Drop) and skill.status is sim_skills.Status.SUCCESS:
+        elif isinstance(skill, (Drop, HandOver)) and skill.status is sim_skills.Status.SUCCESS:
             self.failed.clear()
 
 

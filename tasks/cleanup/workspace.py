@@ -39,7 +39,8 @@ from robot_sim.arm import SIDES
 from robot_sim.carry import clear_way
 from robot_sim.control import top_down
 from robot_sim.robot import Grasp, Robot
-from tasks.cleanup.drop import Footprint, plan_drop
+from robot_sim.place import PlaceTarget, plan_place
+from tasks.cleanup.drop import DropTarget, Footprint, plan_drop
 
 #: Least distance (m) between the two arms (and what they hold) at every claimed posture.
 CLEARANCE = 0.04
@@ -124,19 +125,22 @@ class Workspaces:
         if not obs.visible or robot.on_top_of(obj) or grasping.envelope(obs.size, robot.mass_of(obj), obs.shape):
             return None
         plan = sim_skills.plan_lift(robot, obs)
-        path = sim_skills.approach_path(robot, *robot.arms[side].commanded_pose(), plan, obs) + [(plan.lifted, plan.rot)]
-        postures = self.route(side, path)
+        planned = sim_skills.lift_path(robot, side, plan, obs)
+        postures = self.route(side, planned.poses) if planned is not None else None
         if postures is None:
             return None
         grip = Grasp(obj, plan.depth, plan.height, plan.grasp, tuple(obs.size), obs.shape, float(obs.yaw - plan.yaw), plan.width)
         return postures, plan.lifted, grip, plan.yaw
 
-    def drop_route(self, side: str, q0: np.ndarray, start: np.ndarray, grip: Grasp, yaw: float
-                   ) -> tuple[list[np.ndarray], Footprint] | None:
+    def drop_route(self, side: str, q0: np.ndarray, start: np.ndarray, grip: Grasp, yaw: float, relay: PlaceTarget | None = None
+                   ) -> tuple[list[np.ndarray], Footprint | None] | None:
         """The postures of a drop from posture ``q0`` (grip site at ``start``): the carry to the first reachable
-        place in the box not :meth:`taken` by the other arm, the retreat up and the way to the park posture;
-        with the footprint of that place."""
-        planned = plan_drop(self.robot, side, q0, start, grip, yaw, self.taken(side))
+        place in the box not :meth:`taken` by the other arm (or to the ``relay`` of a hand-over), the retreat
+        up and the way to the park posture; with the footprint of that place in the box (None at a relay)."""
+        if relay is not None:
+            planned = plan_place(self.robot, side, q0, start, grip, [relay])
+        else:
+            planned = plan_drop(self.robot, side, q0, start, grip, yaw, self.taken(side))
         if planned is None:
             return None
         target, path, _ = planned
@@ -146,7 +150,7 @@ class Workspaces:
         if carry is None:
             return None
         park = self.robot.arms[side].arm.park
-        return carry + [carry[-1] + (park - carry[-1]) * k / BETWEEN for k in range(1, BETWEEN + 1)], target.footprint
+        return carry + [carry[-1] + (park - carry[-1]) * k / BETWEEN for k in range(1, BETWEEN + 1)], target.footprint if isinstance(target, DropTarget) else None
 
     def taken(self, side: str) -> list[Footprint]:
         """The place in the box that the other arm's pending drop reserved (none when it has none)."""

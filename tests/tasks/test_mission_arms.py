@@ -100,17 +100,6 @@ def test_an_arm_that_failed_unreachable_goes_after_the_other_and_is_left_out_aft
     assert choice.arms == () and choice.reason == reasons.UNREACHABLE_BY_EITHER_ARM
 
 
-def test_an_object_no_arm_can_clear_fails_once_per_try_with_one_clear_reason():
-    doc = {
-        "box": {"centre": [0.42, 0.45], "inner_size": [0.2, 0.2], "height": 0.1},
-        "objects": [{"name": "tea", "size": [0.07, 0.1, 0.06], "mass": 0.2, "pose": [0.42, -0.55, 0]}],
-    }
-    result = run_mission(scene_from_dict(doc, "too far apart"), lift_drop_demos(["tea"]))
-    assert not result.success and result.message.startswith("deadlock")
-    assert {a.reason for a in result.attempts} == {"unreachable by either arm"}
-    assert not any(e.action.startswith("lift") for e in result.events)  # no arm ever moved for it
-
-
 def _move_box(robot: Robot, centre) -> None:
     """Put the box somewhere else mid-run (the world's fixture and the robot's knowledge of it)."""
     box = robot.world.body("box")
@@ -142,7 +131,7 @@ def test_recovery_in_a_mission_reports_the_first_cause_never_no_free_hand():
     moved = {}
 
     def monitor(robot):
-        if robot.held and not moved:  # the first lift has succeeded: take the box away from both arms
+        if robot.held and not moved:  # the first lift has succeeded: take the box to the far left corner
             moved["at"] = robot.time
             _move_box(robot, (0.9 - 0.2, 0.5))
 
@@ -150,8 +139,13 @@ def test_recovery_in_a_mission_reports_the_first_cause_never_no_free_hand():
     result = run_mission(scene, load_demonstrations(DEMONSTRATIONS), on_tick=monitor, max_sim_time=60)
     reasons = [a.reason for a in result.attempts]
     assert "no free hand" not in reasons and "no free hand" not in result.message
-    assert "unreachable" in reasons or "unreachable by either arm" in reasons
-    assert not result.success
+    failed = [a for a in result.attempts if a.status == "failure" and a.reason != "not visible"]
+    assert failed[0].object == "soy_milk" and failed[0].hand == "right"  # the drop the move made impossible
+    assert failed[0].reason in ("unreachable", "missed the box")  # its own cause (it was let go at the box's edge)
+    # the right arm no longer reaches the box: it hands the soy milk over to the left arm, which does the rest
+    steps = [(e.action, e.hand) for e in result.events if e.status == "success"]
+    assert ("put down soy_milk", "right") in steps and ("drop soy_milk", "left") in steps
+    assert result.success, result.message
 
 
 def test_a_pile_rising_above_the_rim_is_in_the_box():
@@ -360,11 +354,13 @@ def test_a_lift_is_granted_only_when_its_drop_keeps_clear_of_the_idle_arm_too():
     # candle leaves the table: no drop of it starts that cannot go on.
     rs = random_scene(959577520, objects=3)
     result = run_mission(rs.scene, rs.demonstrations)
+    # (the left arm, which lifts it, now hands it over to the right arm: a put-down, then the right's drop)
     candle = [e for e in result.events if e.object == "candle"]
     lifted = [e for e in candle if e.action == "lift candle" and e.status == "success"]
-    dropped = [e for e in candle if e.action == "drop candle"]
-    assert len(dropped) == len(lifted)
-    assert all(e.status == "success" for e in dropped), dropped
+    let_go = [e for e in candle if e.action in ("drop candle", "put down candle")]
+    assert [e.hand for e in let_go] == [e.hand for e in lifted]  # each arm that lifted it let it go itself
+    assert all(e.status == "success" for e in let_go), let_go
+    assert result.success, result.message
 
 
 @pytest.mark.parametrize("seed, objects, stack", [(2060182557, 6, ("soap", "tea", "chips")), (1769530655, 8, ("can", "tea", "napkins"))])
@@ -398,3 +394,27 @@ def test_of_two_arms_the_one_whose_drop_goes_lower_into_the_box_takes_the_object
     assert [a.hand for a in result.attempts if a.object == "juice" and a.status == "success"] == ["left"]
     juice, bottom = robot.data.xpos[robot.world.body("juice")], rs.scene.table.height + rs.scene.box.wall
     assert abs(juice[2] - rs.scene.object("juice").size[2] / 2 - bottom) < 0.005  # on the box's bottom
+
+
+def test_an_arm_parked_beside_the_torso_goes_by_way_of_its_ready_posture_when_it_cannot_rise_there():
+    # random scene 1136: the left arm, parked beside the torso after dropping a 25 cm vase, found no posture
+    # for the rise above its park posture over the vase (the approach climbs before it crosses), though it
+    # reached the mug from its ready posture; the right arm could not lift the mug at all: deadlock. Now the
+    # lift goes by way of the ready posture, raised as high as the straight line there needs.
+    from robot_sim.skills import lift_path, plan_lift
+
+    doc = {"box": {"centre": [0.567, 0.361], "inner_size": [0.26, 0.2], "height": 0.088},
+           "objects": [{"name": "mug", "size": [0.075, 0.07, 0.04], "mass": 0.05, "pose": [0.487, -0.155, -1.3]},
+                       {"name": "vase", "shape": "cylinder", "size": [0.053, 0.053, 0.25], "mass": 0.05, "pose": [0.4, 0.22, 0]}]}
+    robot = Robot(cleanup_world(scene_from_dict(doc, "vase beside the park posture")))
+    mug = robot.look("mug")
+    path = lift_path(robot, "left", plan_lift(robot, mug), mug)
+    assert path is not None and path.detour
+    ready = robot.arms["left"].pose_of(robot.arms["left"].arm.rest)[0]
+    assert np.allclose(path.poses[0][0][:2], ready[:2]) and path.poses[0][0][2] > 0.75 + 0.25  # over the vase
+    vase = robot.world.position("vase").copy()
+    lift = skills.Lift(robot, "mug", "left")
+    assert skills.run(robot, lift) is Status.SUCCESS
+    assert robot.holding("left", "mug") and not robot.supported("mug")
+    assert np.linalg.norm(robot.world.position("vase") - vase) < 0.01  # the straight line kept clear of it
+

@@ -175,3 +175,19 @@ def test_an_object_seen_outside_the_envelope_is_one_no_arm_clears_not_an_error()
     assert grasp.envelope(wide.size, robot.mass_of(wide.name), wide.shape) == "too wide"
     assert all(pick_and_drop(robot, side, wide) is None for side in ("left", "right"))
     assert any(pick_and_drop(robot, side, seen) is not None for side in ("left", "right"))
+
+
+def test_a_neighbour_that_keeps_the_hand_off_an_object_is_demonstrated_first():
+    # seed 1077 (7 objects): the 8.6 cm pepper stands 15 cm beside the 2.1 cm pasta, under the 27 cm palm of
+    # the pasta's only grasp; the demonstrations showed the pasta first, and the mission deadlocked on
+    # `blocked: pepper beside` with the pepper waiting for the pasta. Now they show the pepper first.
+    from robot_sim import skills
+    from robot_sim.robot import Robot
+
+    rs = random_scene(1077, objects=7)
+    robot = Robot(cleanup_world(rs.scene))
+    pasta = robot.look("pasta")
+    assert skills.held_off_by(robot, pasta, skills.plan_lift(robot, pasta)) == "blocked: pepper beside"
+    for demo in rs.demonstrations:
+        lifts = [seg.object for _, seg in demo.segments if seg.verb == "lift"]
+        assert lifts.index("pepper") < lifts.index("pasta"), lifts

@@ -1,0 +1,65 @@
+"""Hand-overs, as simulated: an object that only one arm lifts, for a box that only the other arm reaches, is
+put down on the table by the first and lifted and dropped by the second (:mod:`tasks.cleanup.handover`)."""
+
+import numpy as np
+
+from robot_sim.robot import Robot
+from robot_sim.scene import scene_from_dict
+from tasks.cleanup.arena import cleanup_world
+from tasks.cleanup.handover import RELAY_RADIUS, plan_relay
+from tasks.cleanup.mission import run_mission
+from tests.tasks.mission_demos import lift_drop_demos
+from tests.tasks.monitor import Monitor
+
+#: The tea lies far right, where only the right arm reaches; the box far left, where only the left does.
+APART = {
+    "box": {"centre": [0.42, 0.45], "inner_size": [0.2, 0.2], "height": 0.1},
+    "objects": [{"name": "tea", "size": [0.07, 0.1, 0.06], "mass": 0.2, "pose": [0.42, -0.55, 0]}],
+}
+
+
+def test_an_object_one_arm_lifts_for_a_box_only_the_other_reaches_is_handed_over():
+    robot = Robot(cleanup_world(scene_from_dict(APART, "too far apart")))
+    monitor, track = Monitor(robot), []
+
+    def watch(r: Robot) -> None:
+        monitor(r)
+        track.append((r.time, r.world.position("tea").copy()))
+
+    result = run_mission(robot.world.scene, lift_drop_demos(["tea"]), robot=robot, on_tick=watch)
+    assert result.success, result.message
+    assert robot.world.in_box("tea")
+    assert [(a.status, a.hand) for a in result.attempts] == [("success", "left")]  # one attempt, no failure
+    steps = [(e.action, e.hand, e.status) for e in result.events]
+    assert steps == [("lift tea", "right", "success"), ("put down tea", "right", "success"),
+                     ("lift tea", "left", "success"), ("drop tea", "left", "success")]
+    # between the put-down and the other arm's lift the tea rests on the table, between the two arms
+    put, lift = result.events[1].sim_time, result.events[2].sim_time
+    resting = [p for t, p in track if put <= t <= min(put + 1.0, lift)]
+    table = robot.world.scene.table.height
+    assert resting and all(abs(p[2] - (table + 0.03)) < 0.005 for p in resting)
+    middle = np.mean([a.pose_of(a.arm.rest)[0][:2] for a in robot.arms.values()], axis=0)
+    assert np.linalg.norm(resting[-1][:2] - middle) <= RELAY_RADIUS + 0.01
+    assert monitor.arm_contacts == []
+    assert {arm for _, arm, obj in monitor.touches if obj == "tea"} == {"right", "left"}
+
+
+def test_a_relay_keeps_off_the_objects_on_the_table_and_without_a_free_spot_the_object_fails_at_once():
+    doc = {**APART, "objects": [*APART["objects"],  # a tray covers the middle of the table
+                                {"name": "tray", "size": [0.45, 0.6, 0.02], "mass": 1.0, "pose": [0.42, -0.02, 0]}]}
+    robot = Robot(cleanup_world(scene_from_dict(doc, "no free spot")))
+    assert plan_relay(robot, robot.look("tea"), "right") is None
+    result = run_mission(robot.world.scene, lift_drop_demos(["tea"]), robot=robot)
+    assert not result.success and result.message.startswith("deadlock")
+    assert {a.reason for a in result.attempts} == {"unreachable by either arm"}
+    assert not any(e.action.startswith("lift") for e in result.events)  # no arm ever moved for it
+
+
+def test_a_relay_lies_on_free_table_that_both_arms_reach():
+    robot = Robot(cleanup_world(scene_from_dict(APART, "too far apart")))
+    relay = plan_relay(robot, robot.look("tea"), "right")
+    assert relay is not None and (relay.giver, relay.taker) == ("right", "left")
+    x, y, z = relay.target.release
+    assert robot.world.scene.table.height < z < robot.world.scene.table.height + 0.1
+    assert robot.top_under(((x, y), (0.17, 0.2), 0.0), exclude="tea") == robot.world.scene.table.height
+    assert plan_relay(robot, robot.look("tea"), "left") is None  # the left arm does not lift it
