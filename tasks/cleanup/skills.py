@@ -24,7 +24,9 @@ the one whose drop goes lower into the box (the bottom before what was dropped b
 whose wrist takes the least turn to its place there, then the cheapest (joint travel, joint-limit margin),
 an arm that failed ``unreachable`` on the object after one that has not. An arm that failed ``unreachable`` on an object :data:`UNREACHABLE_TRIES` times is not
 asked again for it until something has been dropped (the world changed); when no arm is left the thread
-fails at once with ``unreachable by either arm``.
+fails at once with ``unreachable by either arm``. When no arm both lifts the object and drops it, or each
+one that does has failed at it before, the thread hands it over (:mod:`tasks.cleanup.handover`) where a
+relay exists: the arm that lifts it puts it down where the other lifts it and drops it.
 """
 
 from __future__ import annotations
@@ -295,8 +297,11 @@ class ArmChooser:
                 # wrist takes the least turn there (the other arm, reaching across, may), first
                 costs.append((self.failed[obj, side], able.detour, round(able.release_height, DROP_LEVEL), able.turned, able.cost, side))
         self.relays.pop(obj, None)
-        if not costs and drops:
-            for side in candidates:  # one arm lifts it, the other drops it: a hand-over
+        if drops and (not costs or min(c[0] for c in costs) > 0):
+            # no arm clears it away alone, or each that can has failed at it: a hand-over, one arm lifting it
+            # and the other dropping it (also by an arm whose whole clearing failed ``unreachable``: its lift
+            # alone may not fail, where the other arm idling in the way of the drop made it fail, say)
+            for side in sorted(arms, key=lambda a: self.failed[obj, a]):
                 relay = plan_relay(robot, obs, side)
                 if relay is not None:
                     self.relays[obj] = relay

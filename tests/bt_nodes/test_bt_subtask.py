@@ -156,6 +156,22 @@ def test_a_thread_waits_for_a_free_arm():
     assert tree.status == Status.SUCCESS
 
 
+def test_a_thread_switches_arms_only_to_a_free_one_and_gives_the_first_back():
+    from bt_nodes.hands import HandSlot, hand_table, release_hand, switch_hand
+
+    table = hand_table(py_trees.behaviours.Dummy("hand-over"))
+    slot = HandSlot("tea")
+    slot.side = "right"
+    py_trees.blackboard.Blackboard.set("/hands/holders", {"right": "tea", "left": "jam"})
+    assert not switch_hand(table, slot, "left")  # held by another thread: nothing changes
+    assert slot.side == "right" and py_trees.blackboard.Blackboard.get("/hands/holders") == {"right": "tea", "left": "jam"}
+    py_trees.blackboard.Blackboard.set("/hands/holders", {"right": "tea", "left": None})
+    assert switch_hand(table, slot, "left")
+    assert slot.side == "left" and py_trees.blackboard.Blackboard.get("/hands/holders") == {"right": None, "left": "tea"}
+    release_hand(table, slot)  # the thread ends: the arm it went on with is free again
+    assert slot.side is None and py_trees.blackboard.Blackboard.get("/hands/holders") == {"right": None, "left": None}
+
+
 def test_halting_a_bimanual_subtask_cancels_the_running_skills_and_frees_the_arms():
     world = World(duration=5)
     tree = subtask_tree(bimanual(Relation.CONTAINS), world.skills())
