@@ -8,6 +8,11 @@ import mujoco
 import numpy as np
 
 SIDES = ("right", "left")
+
+
+def other_arm(side: str) -> str:
+    """The arm that is not ``side``."""
+    return SIDES[1 - SIDES.index(side)]
 #: Joint names of one arm after its side prefix (``r_j1`` ... ``r_j7``).
 JOINTS = tuple(f"j{i}" for i in range(1, 8))
 #: Largest distance between the finger pads (m): each finger travels 0..0.105.

@@ -106,6 +106,11 @@ class Skill:
         self._route: list[tuple[np.ndarray, np.ndarray, float, tuple[float, float]]] = []  # via-points still to go
         self._then = ""
 
+    @property
+    def doing(self) -> str:
+        """What it does now, for a behaviour's feedback: its phase."""
+        return self.phase
+
     def step(self) -> Status:
         """Decide and set targets for this control tick; never advances the simulation."""
         if self.status is not Status.RUNNING:

@@ -23,7 +23,7 @@ import typing
 import numpy as np
 
 from robot_sim import skills as sim_skills
-from robot_sim.arm import SIDES
+from robot_sim.arm import SIDES, other_arm
 from robot_sim.carry import fixture_top_under
 from robot_sim.perception import Observation
 from robot_sim.place import PUT_DOWN_CLEARANCE, Place, PlaceTarget, plan_place
@@ -51,13 +51,10 @@ class Relay:
     target: PlaceTarget
 
 
-def other_arm(side: str) -> str:
-    return SIDES[1 - SIDES.index(side)]
-
-
 def relay_spots(robot: Robot, obs: Observation) -> list[tuple[float, float]]:
-    """Free spots (x, y) of the table for the object seen as ``obs``, at its yaw, nearest the robot's middle
-    first (see the module documentation)."""
+    """Free spots (x, y) of the table for the object seen as ``obs``, at its yaw, within :data:`RELAY_RADIUS`
+    of the point midway between the arms' ready grip-site positions, the nearest first (see the module
+    documentation)."""
     table = robot.world.scene.table
     size = (float(obs.size[0]) + 2 * RELAY_CLEARANCE, float(obs.size[1]) + 2 * RELAY_CLEARANCE)
     reach = np.hypot(*size) / 2  # the spot's footprint, at any yaw, stays on the table
@@ -126,6 +123,13 @@ class HandOver(sim_skills.Skill):
         self.relay, self.taken, self.take = relay, list(taken), take
         self.part: sim_skills.Skill = Place(robot, relay.object, relay.giver, [relay.target])
         self.done: list[tuple[str, sim_skills.Skill, float]] = []
+
+    @property
+    def doing(self) -> str:
+        """``put down by the right arm (carry)``, ``waiting for the left arm``, ``lift by the left arm (approach)``."""
+        if self.phase == "waiting":
+            return f"waiting for the {self.relay.taker} arm"
+        return f"{self.phase} by the {self.hand} arm ({self.part.doing})"
 
     def step(self) -> sim_skills.Status:
         if self.status is not sim_skills.Status.RUNNING:

@@ -44,6 +44,7 @@ from bt_nodes.hands import hand_table, switch_hand
 from robot_sim import grasp as grasping
 from robot_sim import reasons
 from robot_sim import skills as sim_skills
+from robot_sim.arm import other_arm
 from robot_sim.robot import Robot
 from tasks.cleanup.doable import pick_and_drop
 from tasks.cleanup.drop import Drop, Footprint
@@ -132,19 +133,17 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
         """The skill; a drop keeps off the place in the box that the other arm's pending drop reserved, and
         hands the object over when arm choice planned a relay for it."""
         taken = self.workspaces.taken(self.side) if self.workspaces is not None and self.side is not None else []
-        relay = self._relay()
-        if relay is not None:
+        relay = self._relay(self.side)
+        if self.make is Drop and relay is not None:
             return HandOver(self.robot, relay, taken, take=self._take)
         if self.make is Drop and self.side is not None:
             return Drop(self.robot, self.obj, self.side, taken=taken)
         return self.make(self.robot, self.obj, self.side)
 
-    def _relay(self) -> Relay | None:
-        """The hand-over arm choice planned for this thread's drop (None for a lift, or without one)."""
-        if self.make is not Drop or self.chooser is None or self.side is None:
-            return None
-        relay = self.chooser.relays.get(self.obj)
-        return relay if relay is not None and relay.giver == self.side else None
+    def _relay(self, side: str | None) -> Relay | None:
+        """The hand-over arm choice planned for this thread's object, given by ``side`` (None without one)."""
+        relay = self.chooser.relays.get(self.obj) if self.chooser is not None else None
+        return relay if relay is not None and relay.giver == side else None
 
     def _take(self) -> bool:
         """Let the thread go on with the other arm (the hand table's say), once the object lies at the relay."""
@@ -176,7 +175,7 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
                 self.feedback_message = reasons.arm_in_the_way(self._other)
                 return Status.FAILURE
         if status is sim_skills.Status.RUNNING:
-            self.feedback_message = f"{self.name}: {self.skill.phase}"
+            self.feedback_message = f"{self.name}: {self.skill.doing}"
         elif status is sim_skills.Status.FAILURE:
             self.feedback_message = self.skill.reason
         else:
@@ -185,7 +184,7 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
 
     @property
     def _other(self) -> str:
-        return "left" if self.side == "right" else "right"
+        return other_arm(self.side)
 
     def _given_up(self) -> bool:
         """Whether the claim has waited :data:`STUCK_TIME` for the other arm idling in its way with no yield
@@ -228,8 +227,8 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
         """(postures of the skill, of the drop that follows, the object moving with the hand, the place in the
         box that drop aims at)."""
         robot = self.robot
-        relay = self.chooser.relays.get(self.obj) if self.chooser is not None else None
-        relay = relay.target if relay is not None and relay.giver == side else None
+        relay = self._relay(side)
+        relay = relay.target if relay is not None else None
         if self.make is Drop:
             grip = robot.held.get(side)
             if grip is None or grip.object != self.obj:

@@ -35,7 +35,7 @@ import numpy as np
 
 from robot_sim import grasp as grasping
 from robot_sim import skills as sim_skills
-from robot_sim.arm import SIDES
+from robot_sim.arm import SIDES, other_arm
 from robot_sim.carry import clear_way
 from robot_sim.control import top_down
 from robot_sim.robot import Grasp, Robot
@@ -154,7 +154,7 @@ class Workspaces:
 
     def taken(self, side: str) -> list[Footprint]:
         """The place in the box that the other arm's pending drop reserved (none when it has none)."""
-        spot = self.arms[SIDES[1 - SIDES.index(side)]].spot
+        spot = self.arms[other_arm(side)].spot
         return [spot] if spot is not None else []
 
     # -- claims ----------------------------------------------------------------------------------
@@ -168,7 +168,7 @@ class Workspaces:
         sent to a yield posture; when no yield posture clears the way, :meth:`stuck` says so (the idle arm
         will not move by itself: the skill cannot be done with this arm now). A carry keeps the spot its lift
         reserved until it ends."""
-        other = SIDES[1 - SIDES.index(side)]
+        other = other_arm(side)
         self._stuck[side] = False
         theirs = self._reserved(other, pending=not carry)
         apart = self._apart(side, list(postures), held, other, theirs)

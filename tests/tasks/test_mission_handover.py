@@ -26,8 +26,12 @@ def test_an_object_one_arm_lifts_for_a_box_only_the_other_reaches_is_handed_over
         monitor(r)
         track.append((r.time, r.world.position("tea").copy()))
 
-    result = run_mission(robot.world.scene, lift_drop_demos(["tea"]), robot=robot, on_tick=watch)
+    said: set[str] = set()
+    result = run_mission(robot.world.scene, lift_drop_demos(["tea"]), robot=robot, on_tick=watch,
+                         on_record=lambda record: said.update(b["message"] for b in record["behaviours"].values()))
     assert result.success, result.message
+    assert any(m.startswith("drop tea: put down by the right arm") for m in said), said  # the tree says so
+    assert any(m.startswith("drop tea: lift by the left arm") for m in said), said
     assert robot.world.in_box("tea")
     assert [(a.status, a.hand) for a in result.attempts] == [("success", "left")]  # one attempt, no failure
     steps = [(e.action, e.hand, e.status) for e in result.events]
