@@ -146,9 +146,13 @@ class SkillBehaviour(py_trees.behaviour.Behaviour):
         return relay if relay is not None and relay.giver == side else None
 
     def _take(self) -> bool:
-        """Let the thread go on with the other arm (the hand table's say), once the object lies at the relay."""
+        """Let the thread go on with the other arm (the hand table's say), once the object lies at the relay;
+        the giving arm's claim ends there (another thread waiting for the space it claimed would otherwise
+        wait for this one, which waits for that thread's arm)."""
         if self._table is None:
             self._table = hand_table(self)
+        if self.workspaces is not None and self._claimed is not None:
+            self.workspaces.ended(self._claimed)
         return switch_hand(self._table, self.hand, self.skill.relay.taker)
 
     @property

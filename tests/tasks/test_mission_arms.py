@@ -418,3 +418,19 @@ def test_an_arm_parked_beside_the_torso_goes_by_way_of_its_ready_posture_when_it
     assert robot.holding("left", "mug") and not robot.supported("mug")
     assert np.linalg.norm(robot.world.position("vase") - vase) < 0.01  # the straight line kept clear of it
 
+
+
+def test_arm_choice_takes_an_arm_that_lifts_directly_before_a_cheaper_one_that_needs_the_detour(monkeypatch):
+    # random scene 1032 as drawn at 5fb5fc1: ranked level, the detour by way of the ready posture made the right
+    # arm, cheaper, the choice for the 22.5 cm jam; its lift failed and knocked the jam over (`too wide`).
+    import tasks.cleanup.skills as cleanup_skills
+    from tasks.cleanup.doable import Clearing
+
+    doc = {"box": {"centre": [0.45, 0.0], "inner_size": [0.22, 0.2], "height": 0.1},
+           "objects": [{"name": "tea", "size": [0.07, 0.1, 0.06], "mass": 0.2, "pose": [0.5, -0.22, 0]}]}
+    chooser = cleanup_skills.ArmChooser(Robot(cleanup_world(scene_from_dict(doc, "both arms"))))
+    answers = {"right": Clearing("right", True, 1.0, np.zeros(7), detour=True), "left": Clearing("left", True, 3.0, np.zeros(7))}
+    monkeypatch.setattr(cleanup_skills, "pick_and_drop", lambda robot, side, obs, drops=True: answers[side])
+    assert chooser.rank("tea", True, ("right", "left")).arms == ("left", "right")
+    answers["right"] = Clearing("right", True, 1.0, np.zeros(7))
+    assert chooser.rank("tea", True, ("right", "left")).arms == ("right", "left")
