@@ -337,6 +337,12 @@ def lift_path(robot: Robot, side: str, plan: grasping.GraspPlan, obs: Observatio
     return LiftPath(path, answer, detour=True) if answer.reachable else None
 
 
+def held_grasp(obs: Observation, plan: grasping.GraspPlan) -> Grasp:
+    """What the hand will hold once grasp ``plan`` of the object seen as ``obs`` has lifted it."""
+    return Grasp(obs.name, plan.depth, plan.height, plan.grasp.copy(), tuple(float(v) for v in obs.size), obs.shape,
+                 float(obs.yaw - plan.yaw), plan.width)
+
+
 def approach_radius(obs: Observation) -> float:
     """How far (m) from the centre of the object seen as ``obs`` the open hand may reach over it: half its
     diagonal and half the palm's length."""
@@ -442,8 +448,7 @@ class Lift(Skill):
             return
         self.rot, self.width = self.plan.rot, self.plan.width
         self.grasp_pos, self.pregrasp, self.lifted = self.plan.grasp, self.plan.pregrasp, self.plan.lifted
-        self.grip = Grasp(self.object, self.plan.depth, self.plan.height, self.plan.grasp.copy(),
-                          tuple(float(v) for v in obs.size), obs.shape, float(obs.yaw - self.plan.yaw), self.plan.width)
+        self.grip = held_grasp(obs, self.plan)
         for hand in hands:
             self.hand = hand
             planned = lift_path(self.robot, hand, self.plan, obs)

@@ -14,7 +14,7 @@ from robot_sim import grasp as grasping
 from robot_sim import skills as sim_skills
 from robot_sim.perception import Observation
 from robot_sim.reach import Reach
-from robot_sim.robot import Grasp, Robot
+from robot_sim.robot import Robot
 from tasks.cleanup.drop import box_floor, plan_drop
 from ttm.errors import InputError
 from ttm.structure import TaskStructure
@@ -101,7 +101,7 @@ def pick_and_drop(robot: Robot, side: str, obs: Observation, drops: bool = True,
     pick = lift.reach
     if not drops:
         return Clearing(side, True, pick.cost, pick.q, detour=lift.detour)
-    grip = Grasp(obs.name, plan.depth, plan.height, plan.grasp, tuple(obs.size), obs.shape, float(obs.yaw - plan.yaw), plan.width)
+    grip = sim_skills.held_grasp(obs, plan)
     planned = plan_drop(robot, side, pick.q, plan.lifted, grip, plan.yaw)
     if planned is None:
         return None

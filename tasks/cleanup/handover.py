@@ -28,7 +28,7 @@ from robot_sim.carry import fixture_top_under
 from robot_sim.perception import Observation
 from robot_sim.place import PUT_DOWN_CLEARANCE, Place, PlaceTarget, plan_place
 from robot_sim.reach import under_parked_hand
-from robot_sim.robot import Grasp, Robot
+from robot_sim.robot import Robot
 from tasks.cleanup.doable import pick_and_drop
 from tasks.cleanup.drop import Drop, Footprint
 
@@ -84,7 +84,7 @@ def plan_relay(robot: Robot, obs: Observation, giver: str) -> Relay | None:
     if lifted is None:
         return None
     plan = sim_skills.plan_lift(robot, obs)
-    grip = Grasp(obs.name, plan.depth, plan.height, plan.grasp, tuple(obs.size), obs.shape, float(obs.yaw - plan.yaw), plan.width)
+    grip = sim_skills.held_grasp(obs, plan)
     table = robot.world.scene.table.height
     for x, y in relay_spots(robot, obs)[:RELAY_CANDIDATES]:
         target = PlaceTarget(np.array([x, y, table + plan.depth + PUT_DOWN_CLEARANCE]), plan.yaw)

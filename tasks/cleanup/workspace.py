@@ -129,7 +129,7 @@ class Workspaces:
         postures = self.route(side, planned.poses) if planned is not None else None
         if postures is None:
             return None
-        grip = Grasp(obj, plan.depth, plan.height, plan.grasp, tuple(obs.size), obs.shape, float(obs.yaw - plan.yaw), plan.width)
+        grip = sim_skills.held_grasp(obs, plan)
         return postures, plan.lifted, grip, plan.yaw
 
     def drop_route(self, side: str, q0: np.ndarray, start: np.ndarray, grip: Grasp, yaw: float, relay: PlaceTarget | None = None
