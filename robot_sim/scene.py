@@ -41,6 +41,8 @@ MAX_COORDINATE = 1000.0
 MIN_MASS, MAX_MASS = 0.001, 100.0
 #: The smallest extent of an object (m): thinner objects are not solid to MuJoCo's contacts nor to a gripper.
 MIN_SIZE = 0.005
+#: The lowest table (m): its top is a 4 cm slab (``assets/arena.xml``) that stands on legs.
+MIN_TABLE_HEIGHT = 0.05
 #: Object shapes the scene format knows.
 SHAPES = ("box", "cylinder")
 #: Names the world uses for its own bodies.
@@ -270,8 +272,10 @@ def validate(scene: Scene) -> None:
                 raise SceneError(f"{src}: object {o.name!r}: objects lie on each other in a cycle ({' -> '.join(chain + [cur.on])})")
             chain.append(cur.on)
             cur = scene.object(cur.on)
-    placed = scene.placements()
     t = scene.table
+    if not t.height >= MIN_TABLE_HEIGHT:
+        raise SceneError(f"{src}: table: 'height' must be at least {MIN_TABLE_HEIGHT} m (a 4 cm top on legs), got {t.height!r}")
+    placed = scene.placements()
     body = _robot_body(scene.robot)
     if rects_overlap(body, (t.centre, t.size, 0.0)):
         raise SceneError(f"{src}: robot: its base {list(scene.robot.base)} puts its body inside the table")

@@ -44,6 +44,8 @@ def _write(tmp_path, doc) -> str:
         (lambda d: d.update(box=[0.3, 0.4]), ["box: expected an object with 'centre', 'inner_size'"]),
         (lambda d: d["objects"][2].update(shape="sphere"), ["'cereal_bars'", "'shape' must be one of 'box', 'cylinder'"]),
         (lambda d: d["objects"][2].update(shape="cylinder"), ["'cereal_bars'", "a cylinder's 'size' is [diameter, diameter, height]"]),
+        # found by the reader property test: a 3 cm table left its legs no height, and MuJoCo refused the model
+        (lambda d: d["table"].update(height=0.03125), ["table: 'height' must be at least 0.05 m"]),
     ],
 )
 def test_impossible_scenes_are_errors_naming_file_and_item(tmp_path, cleanup_doc, change, expected):
