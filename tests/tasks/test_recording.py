@@ -111,9 +111,16 @@ def test_record_dir_killed_at_any_moment_holds_the_old_frames_or_the_new_ones(tm
     assert new >= 20
     rng = random.Random(11)
     outcomes = set()
-    for delay in sorted(rng.uniform(0.3, 1.1) * wall for _ in range(4)):  # from start-up to past the swap
+    # once while frames are being written, seen on disk (a delay alone misses it when the machine's load
+    # changed since the reference run), then at random moments from start-up to past the swap
+    for delay in [None] + sorted(rng.uniform(0.3, 1.1) * wall for _ in range(4)):
         p = _cli("--demos", *SYNTHETIC, "--camera", "overview", "--record", str(out), "--json")
-        time.sleep(delay)
+        if delay is None:
+            deadline = time.monotonic() + 300
+            while not any(d.glob("frame_*.png") for d in tmp_path.glob(f".{out.name}.*.tmp")) and time.monotonic() < deadline:
+                time.sleep(0.01)
+        else:
+            time.sleep(delay)
         p.send_signal(signal.SIGKILL)
         p.communicate(timeout=60)
         names = sorted(f.name for f in out.iterdir())
